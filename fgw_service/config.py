@@ -1,0 +1,455 @@
+"""Typed, validated scenario settings loaded from YAML.
+
+One loader serves every room: the radio, the flight model, the gymnasium env, the SITL and the
+daemon all read a :class:`Scenario`. Every problem is reported as a :class:`ConfigError` whose
+message names the file, the key path (``links[1].tx_power_dbm``) and what is wrong; unknown keys
+are errors, never silently ignored, and so are duplicate keys in a YAML mapping.
+
+The YAML layout (see ``configs/*.yaml`` for complete examples)::
+
+    name: asymmetric
+    venue: {width_m: 1000, height_m: 1000, altitude_m: 40, home: {...}}
+    nodes:                       # one backhaul, one fgw, one or more faps
+      - {name: backhaul, role: backhaul, position_m: [0, 0]}
+      - {name: fgw, role: fgw, position_m: [500, 500]}
+      - {name: fap, role: fap, position_m: [1000, 1000]}
+    radio: {...}                 # defaults for every link
+    links:                       # backhaul -> fgw, then fgw -> each fap; any radio key overrides
+      - {source: backhaul, sink: fgw, tx_power_dbm: 10}
+      - {source: fgw, sink: fap}
+    flight: {...}
+    episode: {...}
+    reward: {...}
+    training: {...}
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+__all__ = [
+    "ConfigError",
+    "Role",
+    "Venue",
+    "Home",
+    "Node",
+    "Waypoint",
+    "RadioSettings",
+    "LinkSettings",
+    "FlightSettings",
+    "EpisodeSettings",
+    "RewardSettings",
+    "DQNSettings",
+    "TrainingSettings",
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+]
+
+
+class ConfigError(ValueError):
+    """A scenario file or mapping is invalid; the message names the file, key path and problem."""
+
+
+class _Strict(BaseModel):
+    """Base for every settings block: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
+
+
+FiniteFloat = float  # every float in a settings block is finite (allow_inf_nan=False above)
+PositiveFloat = Annotated[float, Field(gt=0)]
+NonNegativeFloat = Annotated[float, Field(ge=0)]
+
+
+class Role(StrEnum):
+    """What a node does in the relay network."""
+
+    BACKHAUL = "backhaul"
+    FGW = "fgw"
+    FAP = "fap"
+
+
+class Home(_Strict):
+    """The geodetic point at the venue's origin (x = 0, y = 0, ground level)."""
+
+    lat_deg: float = Field(41.1780, ge=-90, le=90)
+    lon_deg: float = Field(-8.5980, ge=-180, le=180)
+    alt_m: FiniteFloat = 0.0
+
+
+class Venue(_Strict):
+    """The rectangle the UAVs may fly in: x in [0, width_m] east, y in [0, height_m] north."""
+
+    width_m: PositiveFloat = 1000.0
+    height_m: PositiveFloat = 1000.0
+    altitude_m: PositiveFloat = Field(40.0, description="flight altitude above ground of every UAV")
+    home: Home = Home()
+
+    def contains(self, x_m: float, y_m: float) -> bool:
+        """True when (x_m, y_m) lies inside the venue or on its edge."""
+        return 0.0 <= x_m <= self.width_m and 0.0 <= y_m <= self.height_m
+
+
+class Waypoint(_Strict):
+    """A timed waypoint: be at ``position_m`` at simulation time ``t_s`` (ns-3 WaypointMobility)."""
+
+    t_s: NonNegativeFloat
+    position_m: list[FiniteFloat] = Field(min_length=2, max_length=3)
+
+
+class Node(_Strict):
+    """A radio node: the ground Backhaul, the Flying Gateway or a Flying Access Point."""
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_-]+$")]
+    role: Role
+    position_m: list[FiniteFloat] = Field(
+        min_length=2, max_length=3, description="start position [x, y] or [x, y, z], venue frame"
+    )
+    waypoints: list[Waypoint] = Field(default_factory=list)
+
+    @field_validator("waypoints")
+    @classmethod
+    def _times_increase(cls, waypoints: list[Waypoint]) -> list[Waypoint]:
+        times = [w.t_s for w in waypoints]
+        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ValueError(f"waypoint times must strictly increase, got {times}")
+        return waypoints
+
+
+# Defaults are ns-3 3.44's for an 802.11n ad-hoc link (read off a running ns-3; attribute names
+# in the comments) and the paper's traffic (UDP 70 Mbit/s, 1400-byte packets).
+class RadioSettings(_Strict):
+    """Radio settings of a link; the top-level ``radio`` block holds the defaults of all links."""
+
+    standard: Literal["802.11n"] = "802.11n"
+    # channel 1 of the 2.4 GHz band (ns3::WifiPhy::ChannelSettings "{1, 20, BAND_2_4GHZ, 0}")
+    channel_frequency_mhz: PositiveFloat = 2412.0
+    channel_width_mhz: Literal[20, 40] = 20
+    # 800 ns unless ns3::HtConfiguration::ShortGuardIntervalSupported
+    guard_interval_ns: Literal[400, 800] = 800
+    # ns3::WifiPhy::MaxSupportedTxSpatialStreams
+    spatial_streams: int = Field(1, ge=1, le=4)
+    # ns3::WifiPhy::TxPowerStart / TxPowerEnd
+    tx_power_dbm: float = Field(16.0206, ge=-30, le=40)
+    # ns3::WifiPhy::TxGain / RxGain
+    tx_gain_dbi: float = Field(0.0, ge=-20, le=40)
+    rx_gain_dbi: float = Field(0.0, ge=-20, le=40)
+    # ns3::WifiPhy::RxNoiseFigure
+    noise_figure_db: float = Field(7.0, ge=0, le=30)
+    # ns3::FriisPropagationLossModel::Frequency: its own attribute, not the channel's
+    friis_frequency_ghz: float = Field(5.15, gt=0.1, le=100)
+    # ns3::ThresholdPreambleDetectionModel::MinimumRssi; null disables the RSSI cliff
+    min_rssi_dbm: float | None = Field(-82.0, ge=-150, le=0)
+    # ns3::ThresholdPreambleDetectionModel::Threshold (SNR)
+    preamble_threshold_db: FiniteFloat = 4.0
+    rate_manager: Literal["minstrel-ht", "ideal", "constant"] = "minstrel-ht"
+    constant_mcs: int | None = Field(None, ge=0, le=15)
+    # ns-3 >= 3.37 uses ns3::TableBasedErrorRateModel for HT; "yans" is YansErrorRateModel
+    error_model: Literal["table", "yans"] = "table"
+    offered_load_mbps: float = Field(70.0, ge=0, le=1000)
+    packet_bytes: int = Field(1400, ge=64, le=2304)
+    # ns3::WifiMac::BE_MaxAmpduSize
+    max_ampdu_bytes: int = Field(65535, ge=0, le=65535)
+    # ns-3's frame retry limit (ns3::WifiMac FrameRetryLimit / station manager)
+    retry_limit: int = Field(7, ge=1, le=32)
+    # ns3::WifiMacQueue::MaxSize "500p"
+    queue_packets: int = Field(500, ge=1, le=100_000)
+
+    @model_validator(mode="after")
+    def _constant_needs_mcs(self) -> RadioSettings:
+        if self.rate_manager == "constant" and self.constant_mcs is None:
+            raise ValueError("rate_manager 'constant' needs constant_mcs (0-7 for one stream)")
+        if self.constant_mcs is not None and self.constant_mcs >= 8 * self.spatial_streams:
+            raise ValueError(
+                f"constant_mcs {self.constant_mcs} needs {self.constant_mcs // 8 + 1} spatial "
+                f"streams, spatial_streams is {self.spatial_streams}"
+            )
+        return self
+
+
+_RADIO_KEYS = frozenset(RadioSettings.model_fields)
+
+
+class LinkSettings(RadioSettings):
+    """A directed link ``source -> sink`` with the radio settings it actually uses.
+
+    In YAML a link names its ends and any radio keys that differ from the top-level ``radio``
+    block; after loading, every radio field holds the effective value.
+    """
+
+    source: str
+    sink: str
+
+    @property
+    def radio(self) -> RadioSettings:
+        """The link's effective radio settings without the endpoint names."""
+        return RadioSettings(**self.model_dump(include=set(_RADIO_KEYS)))
+
+
+class WindSettings(_Strict):
+    """Steady wind plus optional turbulence from JSBSim's atmosphere (off unless configured)."""
+
+    speed_mps: NonNegativeFloat = 0.0
+    from_deg: float = Field(0.0, ge=0, lt=360)
+    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+
+
+class FlightSettings(_Strict):
+    """Autopilot-like limits of every UAV; defaults are ArduPilot Copter's (parameter named)."""
+
+    # WPNAV_SPEED 1000 cm/s
+    max_speed_mps: float = Field(10.0, gt=0, le=30)
+    # WPNAV_ACCEL 250 cm/s/s
+    max_accel_mps2: float = Field(2.5, gt=0, le=20)
+    # ANGLE_MAX 3000 cdeg
+    max_tilt_deg: float = Field(30.0, gt=0, le=80)
+    # WPNAV_SPEED_UP 250 cm/s
+    climb_rate_mps: float = Field(2.5, gt=0, le=20)
+    # WPNAV_SPEED_DN 150 cm/s
+    descent_rate_mps: float = Field(1.5, gt=0, le=20)
+    out_of_venue: Literal["clamp", "error"] = "clamp"
+    wind: WindSettings = WindSettings()
+
+
+class EpisodeSettings(_Strict):
+    """How one positioning episode runs (the paper: 25 m moves, one decision a second)."""
+
+    decision_interval_s: float = Field(1.0, gt=0, le=60)
+    step_m: float = Field(25.0, gt=0, le=500)
+    length_s: float = Field(100.0, gt=0, le=86_400)
+    random_start: bool = False
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class RewardSettings(_Strict):
+    """The paper's balance reward: ``a + b - weight * |a - b|`` over SNR (dB) or throughput."""
+
+    kind: Literal["snr_balance", "throughput_balance"] = "snr_balance"
+    imbalance_weight: NonNegativeFloat = 2.0
+
+
+class DQNSettings(_Strict):
+    """stable-baselines3 DQN hyperparameters, all pinned: SB3's defaults changed across releases."""
+
+    learning_rate: PositiveFloat = 1e-3
+    gamma: Annotated[float, Field(ge=0, le=1)] = 0.5
+    batch_size: Annotated[int, Field(ge=1)] = 64
+    buffer_size: Annotated[int, Field(ge=1)] = 50_000
+    learning_starts: Annotated[int, Field(ge=0)] = 1_000
+    train_freq: Annotated[int, Field(ge=1)] = 4
+    gradient_steps: Annotated[int, Field(ge=-1)] = 1
+    target_update_interval: Annotated[int, Field(ge=1)] = 1_000
+    exploration_fraction: Annotated[float, Field(ge=0, le=1)] = 0.3
+    exploration_initial_eps: Annotated[float, Field(ge=0, le=1)] = 1.0
+    exploration_final_eps: Annotated[float, Field(ge=0, le=1)] = 0.05
+    net_arch: list[Annotated[int, Field(ge=1)]] = Field(default_factory=lambda: [64, 32])
+
+
+class TrainingSettings(_Strict):
+    """How ``fgw-service train`` runs by default."""
+
+    timesteps: Annotated[int, Field(ge=1)] = 50_000
+    n_envs: Annotated[int, Field(ge=1, le=64)] = 2
+    seed: Annotated[int, Field(ge=0)] = 0
+    checkpoint_every_steps: Annotated[int, Field(ge=1)] = 10_000
+    dqn: DQNSettings = DQNSettings()
+
+
+class Scenario(_Strict):
+    """A complete scenario: venue, nodes, links and the settings of every room."""
+
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    venue: Venue = Venue()
+    nodes: list[Node] = Field(min_length=3)
+    radio: RadioSettings = RadioSettings()
+    links: list[LinkSettings] = Field(min_length=2)
+    flight: FlightSettings = FlightSettings()
+    episode: EpisodeSettings = EpisodeSettings()
+    reward: RewardSettings = RewardSettings()
+    training: TrainingSettings = TrainingSettings()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _inherit_radio_defaults(cls, data: Any) -> Any:
+        """Fill each link's unset radio keys from the top-level ``radio`` block."""
+        if not isinstance(data, Mapping):
+            return data
+        radio = data.get("radio", {})
+        links = data.get("links")
+        if not isinstance(radio, Mapping) or not isinstance(links, list):
+            return data
+        try:
+            defaults = RadioSettings.model_validate(radio).model_dump()
+        except ValidationError:
+            return data  # reported under ``radio.*`` by the normal validation
+        merged = [
+            {**defaults, **link} if isinstance(link, Mapping) else link for link in links
+        ]
+        return {**data, "links": merged}
+
+    @model_validator(mode="after")
+    def _check_topology(self) -> Scenario:
+        names = [n.name for n in self.nodes]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"nodes: duplicate names {duplicates}")
+        by_role = {role: [n for n in self.nodes if n.role is role] for role in Role}
+        for role in (Role.BACKHAUL, Role.FGW):
+            if len(by_role[role]) != 1:
+                raise ValueError(
+                    f"nodes: need exactly one node with role {role.value}, "
+                    f"got {len(by_role[role])}"
+                )
+        if not by_role[Role.FAP]:
+            raise ValueError("nodes: need at least one node with role fap")
+        for i, node in enumerate(self.nodes):
+            points = [node.position_m] + [w.position_m for w in node.waypoints]
+            for p in points:
+                if not self.venue.contains(p[0], p[1]):
+                    raise ValueError(
+                        f"nodes[{i}] ({node.name}): position {p} lies outside the venue "
+                        f"[0, {self.venue.width_m}] x [0, {self.venue.height_m}] m"
+                    )
+        role_of = {n.name: n.role for n in self.nodes}
+        for i, link in enumerate(self.links):
+            for end in ("source", "sink"):
+                if getattr(link, end) not in role_of:
+                    raise ValueError(
+                        f"links[{i}].{end}: unknown node {getattr(link, end)!r}; nodes are {names}"
+                    )
+        fgw = self.fgw.name
+        expected = [(self.backhaul.name, fgw)] + [(fgw, f.name) for f in self.faps]
+        got = [(link.source, link.sink) for link in self.links]
+        if sorted(got) != sorted(expected):
+            want = ", ".join(f"{a} -> {b}" for a, b in expected)
+            have = ", ".join(f"{a} -> {b}" for a, b in got)
+            raise ValueError(f"links: need exactly {want}; got {have}")
+        return self
+
+    # --- convenient views -------------------------------------------------------------------
+    @property
+    def backhaul(self) -> Node:
+        """The ground Backhaul node."""
+        return next(n for n in self.nodes if n.role is Role.BACKHAUL)
+
+    @property
+    def fgw(self) -> Node:
+        """The Flying Gateway."""
+        return next(n for n in self.nodes if n.role is Role.FGW)
+
+    @property
+    def faps(self) -> list[Node]:
+        """The Flying Access Points, in the config's order."""
+        return [n for n in self.nodes if n.role is Role.FAP]
+
+    def link(self, source: str, sink: str) -> LinkSettings:
+        """The link ``source -> sink``; ``KeyError`` naming both when there is none."""
+        for link in self.links:
+            if link.source == source and link.sink == sink:
+                return link
+        raise KeyError(f"no link {source} -> {sink} in scenario {self.name!r}")
+
+    def position3_m(self, node: Node) -> tuple[float, float, float]:
+        """A node's start position in 3-D: z defaults to the venue's flight altitude."""
+        p = node.position_m
+        return (p[0], p[1], p[2] if len(p) == 3 else self.venue.altitude_m)
+
+
+# --- loading ---------------------------------------------------------------------------------
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader that refuses duplicate keys instead of keeping the last one."""
+
+
+def _construct_mapping(
+    loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False
+) -> dict:
+    mapping: dict = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in mapping:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        mapping[key] = loader.construct_object(value_node, deep=deep)
+    return mapping
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _key_path(loc: tuple[int | str, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _describe(error: Mapping[str, Any]) -> str:
+    loc = tuple(p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+    msg = error["msg"]
+    if error["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
+        msg = "unknown key"
+    elif msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    if error["type"] not in ("missing", "extra_forbidden") and "input" in error:
+        value = error["input"]
+        if not isinstance(value, dict | list):
+            msg += f" (got {value!r})"
+    return f"{_key_path(loc)}: {msg}" if loc else msg
+
+
+def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
+    """Validate a mapping (as read from YAML) into a :class:`Scenario`.
+
+    ``source`` names the origin in error messages (a file path, usually).
+    Raises :class:`ConfigError` listing every problem found, one per line.
+    """
+    if not isinstance(data, Mapping):
+        kind = "an empty file" if data is None else f"a {type(data).__name__}"
+        raise ConfigError(f"{source}: expected a mapping of scenario keys, got {kind}")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems = [_describe(e) for e in exc.errors()]
+        raise ConfigError(f"{source}: " + "; ".join(problems)) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario YAML file; :class:`ConfigError` names file, key and problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read: {exc}") from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(f"{path}: {where}invalid YAML: {problem}") from None
+    return parse_scenario(data, source=str(path))

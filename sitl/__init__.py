@@ -1,0 +1,1 @@
+"""MAVLink vehicles backed by the fgw-service world (ArduPilot-Copter-like); see issue 6."""

@@ -1,0 +1,112 @@
+"""The scenario loader: valid files load with defaults, every mistake names file and key."""
+
+from __future__ import annotations
+
+import pytest
+
+from fgw_service.config import ConfigError, Role, load_scenario, parse_scenario
+from tests.conftest import CONFIGS
+
+MINIMAL = """\
+name: tiny
+nodes:
+  - {name: bh, role: backhaul, position_m: [0, 0]}
+  - {name: gw, role: fgw, position_m: [500, 500]}
+  - {name: ap, role: fap, position_m: [1000, 1000]}
+radio: {tx_power_dbm: 18}
+links:
+  - {source: bh, sink: gw, tx_power_dbm: 10}
+  - {source: gw, sink: ap}
+"""
+
+
+def test_every_shipped_config_loads() -> None:
+    paths = sorted(CONFIGS.glob("*.yaml"))
+    assert paths, "configs/ holds no scenario"
+    for path in paths:
+        scenario = load_scenario(path)
+        assert scenario.fgw.role is Role.FGW
+
+
+def test_defaults_are_ns3_and_link_overrides_apply(write_yaml) -> None:
+    s = load_scenario(write_yaml(MINIMAL))
+    assert s.link("bh", "gw").tx_power_dbm == 10.0  # the link's own value
+    assert s.link("gw", "ap").tx_power_dbm == 18.0  # inherited from radio
+    gw_ap = s.link("gw", "ap")
+    assert gw_ap.noise_figure_db == 7.0  # ns-3 RxNoiseFigure
+    assert gw_ap.friis_frequency_ghz == 5.15  # ns-3 FriisPropagationLossModel::Frequency
+    assert gw_ap.min_rssi_dbm == -82.0  # ns-3 ThresholdPreambleDetectionModel::MinimumRssi
+    assert gw_ap.radio.tx_power_dbm == 18.0 and not hasattr(gw_ap.radio, "sink")
+    assert s.position3_m(s.fgw) == (500.0, 500.0, s.venue.altitude_m)
+    assert [f.name for f in s.faps] == ["ap"]
+
+
+def _error(write_yaml, text: str) -> str:
+    path = write_yaml(text)
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert message.startswith(str(path)), message
+    assert "\n" not in message
+    return message
+
+
+def test_bad_value_names_link_key(write_yaml) -> None:
+    msg = _error(write_yaml, MINIMAL.replace("sink: ap}", "sink: ap, tx_power_dbm: loud}"))
+    assert "links[1].tx_power_dbm" in msg and "valid number" in msg
+
+
+def test_unknown_key_is_an_error(write_yaml) -> None:
+    msg = _error(write_yaml, MINIMAL + "flight: {max_speed_mps: 5, max_sped_mps: 3}\n")
+    assert "flight.max_sped_mps: unknown key" in msg
+
+
+@pytest.mark.parametrize(
+    ("patch", "expected"),
+    [
+        (("[1000, 1000]", "[1000, 2000]"), "nodes[2] (ap): position"),
+        (("sink: ap}", "sink: nowhere}"), "links[1].sink: unknown node 'nowhere'"),
+        (("role: fgw", "role: fap"), "exactly one node with role fgw"),
+        (("role: fgw", "role: drone"), "nodes[1].role"),
+        (("tx_power_dbm: 18", "tx_power_dbm: .nan"), "radio.tx_power_dbm: Input should be a fin"),
+        (("tx_power_dbm: 10}", "tx_power_dbm: 99}"), "links[0].tx_power_dbm"),
+        (("[0, 0]", "[0]"), "nodes[0].position_m"),
+        (("name: gw,", "name: bh,"), "duplicate names ['bh']"),
+    ],
+)
+def test_mistakes_name_the_key(write_yaml, patch, expected) -> None:
+    old, new = patch
+    assert old in MINIMAL
+    assert expected in _error(write_yaml, MINIMAL.replace(old, new, 1))
+
+
+def test_missing_link_is_named(write_yaml) -> None:
+    text = MINIMAL.replace("  - {source: gw, sink: ap}\n", "  - {source: bh, sink: gw}\n")
+    assert "need exactly bh -> gw, gw -> ap" in _error(write_yaml, text)
+
+
+def test_constant_rate_needs_an_mcs(write_yaml) -> None:
+    msg = _error(write_yaml, MINIMAL.replace("radio: {", "radio: {rate_manager: constant, "))
+    assert "radio: rate_manager 'constant' needs constant_mcs" in msg
+
+
+def test_duplicate_yaml_key_is_refused(write_yaml) -> None:
+    msg = _error(write_yaml, MINIMAL + "name: again\n")
+    assert "duplicate key 'name'" in msg and "line " in msg
+
+
+def test_broken_yaml_and_missing_file(write_yaml, tmp_path) -> None:
+    assert "invalid YAML" in _error(write_yaml, "name: [oops\n")
+    with pytest.raises(ConfigError, match="no such file"):
+        load_scenario(tmp_path / "absent.yaml")
+    with pytest.raises(ConfigError, match="expected a mapping"):
+        parse_scenario(["a", "list"], source="x.yaml")
+
+
+def test_waypoints_must_move_forward_in_time(write_yaml) -> None:
+    text = MINIMAL.replace(
+        "position_m: [1000, 1000]}",
+        "position_m: [1000, 1000], waypoints: [{t_s: 20, position_m: [600, 600]},"
+        " {t_s: 10, position_m: [700, 300]}]}",
+    )
+    assert "waypoint times must strictly increase" in _error(write_yaml, text)
