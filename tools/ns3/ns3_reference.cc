@@ -1,0 +1,920 @@
+// ns-3 reference harness for fgw-service's radio model.
+//
+// One program, five modes (--mode=curve|step|relay|speed|facts); see tools/ns3/README.md.
+// It builds the link the radio model imitates: 802.11n at 2.4 GHz (channel 1, 20 MHz), ad-hoc MAC,
+// YansWifiChannel with ConstantSpeedPropagationDelay and FriisPropagationLoss, a rate manager
+// (Minstrel-HT by default), an error-rate model (TableBased by default) and a UDP constant-bit-rate
+// flow of 1400-byte payloads at 70 Mbit/s, with static (pre-filled) ARP caches. Everything else is
+// left at ns-3's defaults on purpose: the point is to record what ns-3 itself does.
+//
+// Written for ns-3 3.44 as shipped by the `ns3` wheel on PyPI; compile with the wheel's defines
+// (NS3_LOG_ENABLE, NS3_ASSERT_ENABLE), see tools/ns3/build.sh.
+
+#include "ns3/applications-module.h"
+#include "ns3/core-module.h"
+#include "ns3/internet-module.h"
+#include "ns3/mobility-module.h"
+#include "ns3/network-module.h"
+#include "ns3/propagation-module.h"
+#include "ns3/wifi-module.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ns3;
+
+namespace
+{
+
+/// Every knob of one link (or of the links of the relay), with ns-3's defaults.
+struct LinkSettings
+{
+    double txPowerDbm{16.0206};       // YansWifiPhy TxPowerStart/TxPowerEnd default (ns-3 3.44)
+    double friisFrequencyHz{5.15e9};  // FriisPropagationLossModel::Frequency default (ns-3 3.44)
+    std::string minRssiDbm{"-82"};    // ThresholdPreambleDetectionModel::MinimumRssi, or "none"
+    double preambleThresholdDb{4.0};  // ThresholdPreambleDetectionModel::Threshold default
+    double rxNoiseFigureDb{7.0};      // WifiPhy::RxNoiseFigure default
+    std::string rateManager{"minstrel-ht"}; // minstrel-ht | ideal | constant
+    int constantMcs{7};               // for rateManager=constant
+    std::string errorModel{"table"};  // table (TableBasedErrorRateModel) | yans (YansErrorRateModel)
+    double offeredMbps{70.0};         // UDP CBR offered load per flow (the paper's)
+    uint32_t payloadBytes{1400};      // UDP payload per packet (the paper's)
+    std::string app{"onoff"};         // onoff (OnOffApplication) | udpclient (UdpClient)
+};
+
+/// Attribute default of a TypeId, as a string ("?" if unknown).
+std::string
+AttrDefault(const std::string& typeName, const std::string& attr)
+{
+    TypeId tid;
+    if (!TypeId::LookupByNameFailSafe(typeName, &tid))
+    {
+        return "?";
+    }
+    TypeId::AttributeInformation info;
+    if (!tid.LookupAttributeByName(attr, &info))
+    {
+        return "?";
+    }
+    return info.initialValue->SerializeToString(info.checker);
+}
+
+std::string
+JoinArgs(int argc, char** argv)
+{
+    std::ostringstream os;
+    for (int i = 0; i < argc; ++i)
+    {
+        os << (i ? " " : "") << argv[i];
+    }
+    return os.str();
+}
+
+std::string
+NowUtc()
+{
+    std::time_t t = std::time(nullptr);
+    char buf[64];
+    std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    return buf;
+}
+
+/// Thermal noise ns-3 adds at the receiver, in dBm: k*T*B*NF with ns-3's own Boltzmann constant
+/// (1.3803e-23 J/K, InterferenceHelper) and T = 290 K.
+double
+NoiseDbm(double bandwidthHz, double noiseFigureDb)
+{
+    const double boltzmann = 1.3803e-23;
+    double noiseW = boltzmann * 290.0 * bandwidthHz * std::pow(10.0, noiseFigureDb / 10.0);
+    return 10.0 * std::log10(noiseW) + 30.0;
+}
+
+/// Per-simulation bookkeeping filled by trace sinks.
+struct Probe
+{
+    // Receiver-side SNR as reported by the PHY (MonitorSnifferRx) for data MPDUs.
+    double snrSumDb{0.0};
+    uint64_t snrCount{0};
+    bool measuring{false};
+    // Sender-side data MPDUs per MCS (MonitorSnifferTx), counted only while measuring.
+    std::map<int, uint64_t> mcsTx;
+};
+
+void
+SnifferRx(Probe* probe,
+          Ptr<const Packet> packet,
+          uint16_t /* freq */,
+          WifiTxVector txVector,
+          MpduInfo /* aMpdu */,
+          SignalNoiseDbm sn,
+          uint16_t /* staId */)
+{
+    if (!probe->measuring || txVector.GetModulationClass() != WIFI_MOD_CLASS_HT)
+    {
+        return;
+    }
+    WifiMacHeader hdr;
+    packet->PeekHeader(hdr);
+    if (!hdr.IsQosData())
+    {
+        return;
+    }
+    probe->snrSumDb += sn.signal - sn.noise;
+    probe->snrCount++;
+}
+
+void
+SnifferTx(Probe* probe,
+          Ptr<const Packet> packet,
+          uint16_t /* freq */,
+          WifiTxVector txVector,
+          MpduInfo /* aMpdu */,
+          uint16_t /* staId */)
+{
+    if (!probe->measuring || txVector.GetModulationClass() != WIFI_MOD_CLASS_HT)
+    {
+        return;
+    }
+    WifiMacHeader hdr;
+    packet->PeekHeader(hdr);
+    if (!hdr.IsQosData())
+    {
+        return;
+    }
+    probe->mcsTx[txVector.GetMode().GetMcsValue()]++;
+}
+
+/// Builds the Wi-Fi devices of `nodes` on one fresh YansWifiChannel.
+NetDeviceContainer
+MakeWifi(const LinkSettings& s, NodeContainer nodes, std::vector<double> txPowersDbm)
+{
+    YansWifiChannelHelper channel;
+    channel.SetPropagationDelay("ns3::ConstantSpeedPropagationDelayModel");
+    channel.AddPropagationLoss("ns3::FriisPropagationLossModel",
+                               "Frequency",
+                               DoubleValue(s.friisFrequencyHz));
+
+    YansWifiPhyHelper phy;
+    phy.SetChannel(channel.Create());
+    phy.Set("ChannelSettings", StringValue("{1, 20, BAND_2_4GHZ, 0}"));
+    phy.Set("RxNoiseFigure", DoubleValue(s.rxNoiseFigureDb));
+    if (s.errorModel == "table")
+    {
+        phy.SetErrorRateModel("ns3::TableBasedErrorRateModel");
+    }
+    else if (s.errorModel == "yans")
+    {
+        phy.SetErrorRateModel("ns3::YansErrorRateModel");
+    }
+    else
+    {
+        NS_FATAL_ERROR("--errorModel must be table or yans, not " << s.errorModel);
+    }
+    if (s.minRssiDbm == "none")
+    {
+        phy.DisablePreambleDetectionModel();
+    }
+    else
+    {
+        phy.SetPreambleDetectionModel("ns3::ThresholdPreambleDetectionModel",
+                                      "MinimumRssi",
+                                      DoubleValue(std::stod(s.minRssiDbm)),
+                                      "Threshold",
+                                      DoubleValue(s.preambleThresholdDb));
+    }
+
+    WifiHelper wifi;
+    wifi.SetStandard(WIFI_STANDARD_80211n);
+    if (s.rateManager == "minstrel-ht")
+    {
+        wifi.SetRemoteStationManager("ns3::MinstrelHtWifiManager");
+    }
+    else if (s.rateManager == "ideal")
+    {
+        wifi.SetRemoteStationManager("ns3::IdealWifiManager");
+    }
+    else if (s.rateManager == "constant")
+    {
+        std::string mode = "HtMcs" + std::to_string(s.constantMcs);
+        wifi.SetRemoteStationManager("ns3::ConstantRateWifiManager",
+                                     "DataMode",
+                                     StringValue(mode),
+                                     "ControlMode",
+                                     StringValue("HtMcs0"));
+    }
+    else
+    {
+        NS_FATAL_ERROR("--rateManager must be minstrel-ht, ideal or constant, not "
+                       << s.rateManager);
+    }
+
+    WifiMacHelper mac;
+    mac.SetType("ns3::AdhocWifiMac");
+
+    NetDeviceContainer devices;
+    for (uint32_t i = 0; i < nodes.GetN(); ++i)
+    {
+        phy.Set("TxPowerStart", DoubleValue(txPowersDbm[i]));
+        phy.Set("TxPowerEnd", DoubleValue(txPowersDbm[i]));
+        devices.Add(wifi.Install(phy, mac, nodes.Get(i)));
+    }
+    return devices;
+}
+
+void
+SetPosition(Ptr<Node> node, Vector v)
+{
+    node->GetObject<MobilityModel>()->SetPosition(v);
+}
+
+void
+AddMobility(NodeContainer nodes, const std::vector<Vector>& positions)
+{
+    MobilityHelper mobility;
+    Ptr<ListPositionAllocator> alloc = CreateObject<ListPositionAllocator>();
+    for (const auto& p : positions)
+    {
+        alloc->Add(p);
+    }
+    mobility.SetPositionAllocator(alloc);
+    mobility.SetMobilityModel("ns3::ConstantPositionMobilityModel");
+    mobility.Install(nodes);
+}
+
+/// Installs a CBR UDP sender on `src` towards `dst:port` and a PacketSink on `dstNode`.
+Ptr<PacketSink>
+AddFlow(const LinkSettings& s,
+        Ptr<Node> src,
+        Ptr<Node> dstNode,
+        Ipv4Address dst,
+        uint16_t port,
+        double startS,
+        double stopS)
+{
+    PacketSinkHelper sinkHelper("ns3::UdpSocketFactory",
+                                InetSocketAddress(Ipv4Address::GetAny(), port));
+    ApplicationContainer sinkApp = sinkHelper.Install(dstNode);
+    sinkApp.Start(Seconds(0.0));
+    ApplicationContainer srcApp;
+    if (s.app == "onoff")
+    {
+        OnOffHelper onoff("ns3::UdpSocketFactory", InetSocketAddress(dst, port));
+        onoff.SetConstantRate(DataRate(static_cast<uint64_t>(s.offeredMbps * 1e6)),
+                              s.payloadBytes);
+        srcApp = onoff.Install(src);
+    }
+    else if (s.app == "udpclient")
+    {
+        UdpClientHelper client(dst, port);
+        client.SetAttribute("MaxPackets", UintegerValue(0));
+        client.SetAttribute("PacketSize", UintegerValue(s.payloadBytes));
+        client.SetAttribute("Interval",
+                            TimeValue(Seconds(s.payloadBytes * 8.0 / (s.offeredMbps * 1e6))));
+        srcApp = client.Install(src);
+    }
+    else
+    {
+        NS_FATAL_ERROR("--app must be onoff or udpclient, not " << s.app);
+    }
+    srcApp.Start(Seconds(startS));
+    srcApp.Stop(Seconds(stopS));
+    return DynamicCast<PacketSink>(sinkApp.Get(0));
+}
+
+/// Schedules reads of the sink's byte counter at `t0, t0+bin, ...` up to `t1`; fills Mbit/s bins.
+void
+SampleBins(Ptr<PacketSink> sink, double t0S, double binS, int nBins, std::vector<double>* mbps)
+{
+    mbps->assign(nBins, 0.0);
+    auto last = std::make_shared<uint64_t>(0);
+    Simulator::Schedule(Seconds(t0S), [sink, last]() { *last = sink->GetTotalRx(); });
+    for (int i = 0; i < nBins; ++i)
+    {
+        Simulator::Schedule(Seconds(t0S + (i + 1) * binS), [sink, last, mbps, i, binS]() {
+            uint64_t now = sink->GetTotalRx();
+            (*mbps)[i] = (now - *last) * 8.0 / binS / 1e6;
+            *last = now;
+        });
+    }
+}
+
+/// Result of one static-link simulation.
+struct PointResult
+{
+    std::vector<double> perSecondMbps;
+    double snrDb{0.0};        // mean PHY-reported SNR of received data MPDUs, or computed
+    bool snrFromPhy{false};
+    double snrComputedDb{0.0}; // Friis CalcRxPower - noise, with ns-3's constants
+    std::map<int, uint64_t> mcsTx;
+    double wallS{0.0};
+    double simS{0.0};
+};
+
+/// Creates the two-node link and its flow. Returns the devices; fills `probe` hooks.
+struct TwoNode
+{
+    NodeContainer nodes;
+    NetDeviceContainer devices;
+    Ptr<PacketSink> sink;
+};
+
+TwoNode
+BuildTwoNode(const LinkSettings& s, double distanceM, double appStartS, double stopS, Probe* probe)
+{
+    TwoNode t;
+    t.nodes.Create(2);
+    AddMobility(t.nodes, {Vector(0, 0, 0), Vector(distanceM, 0, 0)});
+    t.devices = MakeWifi(s, t.nodes, {s.txPowerDbm, s.txPowerDbm});
+    InternetStackHelper internet;
+    internet.Install(t.nodes);
+    Ipv4AddressHelper ipv4;
+    ipv4.SetBase("10.1.1.0", "255.255.255.0");
+    Ipv4InterfaceContainer ifaces = ipv4.Assign(t.devices);
+    // Static ARP: without it a flow that starts on a dead link stays dead for ARP's DeadTimeout.
+    NeighborCacheHelper neighbors;
+    neighbors.PopulateNeighborCache();
+    t.sink = AddFlow(s, t.nodes.Get(0), t.nodes.Get(1), ifaces.GetAddress(1), 9, appStartS, stopS);
+
+    Ptr<WifiNetDevice> rxDev = DynamicCast<WifiNetDevice>(t.devices.Get(1));
+    Ptr<WifiNetDevice> txDev = DynamicCast<WifiNetDevice>(t.devices.Get(0));
+    rxDev->GetPhy()->TraceConnectWithoutContext("MonitorSnifferRx", MakeBoundCallback(&SnifferRx, probe));
+    txDev->GetPhy()->TraceConnectWithoutContext("MonitorSnifferTx", MakeBoundCallback(&SnifferTx, probe));
+    return t;
+}
+
+double
+ComputedSnrDb(const LinkSettings& s, double distanceM)
+{
+    Ptr<FriisPropagationLossModel> friis = CreateObject<FriisPropagationLossModel>();
+    friis->SetAttribute("Frequency", DoubleValue(s.friisFrequencyHz));
+    Ptr<ConstantPositionMobilityModel> a = CreateObject<ConstantPositionMobilityModel>();
+    Ptr<ConstantPositionMobilityModel> b = CreateObject<ConstantPositionMobilityModel>();
+    a->SetPosition(Vector(0, 0, 0));
+    b->SetPosition(Vector(distanceM, 0, 0));
+    double rx = friis->CalcRxPower(s.txPowerDbm, a, b);
+    return rx - NoiseDbm(20e6, s.rxNoiseFigureDb);
+}
+
+PointResult
+RunPoint(const LinkSettings& s, double distanceM, double warmupS, double seconds, uint32_t run)
+{
+    RngSeedManager::SetSeed(1);
+    RngSeedManager::SetRun(run);
+    Probe probe;
+    const double appStart = 0.0;
+    const double stop = warmupS + seconds;
+    TwoNode t = BuildTwoNode(s, distanceM, appStart, stop + 1.0, &probe);
+    PointResult r;
+    SampleBins(t.sink, warmupS, 1.0, static_cast<int>(std::lround(seconds)), &r.perSecondMbps);
+    Simulator::Schedule(Seconds(warmupS), [&probe]() { probe.measuring = true; });
+    Simulator::Stop(Seconds(stop + 1e-6));
+    auto w0 = std::chrono::steady_clock::now();
+    Simulator::Run();
+    auto w1 = std::chrono::steady_clock::now();
+    Simulator::Destroy();
+    r.wallS = std::chrono::duration<double>(w1 - w0).count();
+    r.simS = stop;
+    r.snrComputedDb = ComputedSnrDb(s, distanceM);
+    if (probe.snrCount > 0)
+    {
+        r.snrDb = probe.snrSumDb / probe.snrCount;
+        r.snrFromPhy = true;
+    }
+    else
+    {
+        r.snrDb = r.snrComputedDb;
+    }
+    r.mcsTx = probe.mcsTx;
+    return r;
+}
+
+std::string
+McsMix(const std::map<int, uint64_t>& m, int* top)
+{
+    uint64_t total = 0;
+    uint64_t best = 0;
+    *top = -1;
+    for (const auto& [mcs, n] : m)
+    {
+        total += n;
+        if (n > best)
+        {
+            best = n;
+            *top = mcs;
+        }
+    }
+    std::ostringstream os;
+    bool first = true;
+    for (const auto& [mcs, n] : m)
+    {
+        os << (first ? "" : ";") << mcs << ":" << std::fixed << std::setprecision(3)
+           << static_cast<double>(n) / total;
+        first = false;
+    }
+    return os.str();
+}
+
+void
+WriteSettingsHeader(std::ostream& os,
+                    const LinkSettings& s,
+                    const std::string& mode,
+                    const std::string& cmdline)
+{
+    os << "# fgw-service ns-3 reference (tools/ns3/ns3_reference.cc), mode=" << mode << "\n";
+    os << "# ns-3 version: 3.44 (PyPI wheel ns3-3.44.post0), generated " << NowUtc() << "\n";
+    os << "# command: " << cmdline << "\n";
+    os << "# standard=802.11n channel=1 (2412 MHz) width=20MHz band=2.4GHz mac=ns3::AdhocWifiMac\n";
+    os << "# channel=YansWifiChannel delay=ConstantSpeedPropagationDelayModel"
+          " loss=FriisPropagationLossModel friis_frequency_hz="
+       << std::setprecision(10) << s.friisFrequencyHz << " (SystemLoss="
+       << AttrDefault("ns3::FriisPropagationLossModel", "SystemLoss")
+       << ", MinLoss=" << AttrDefault("ns3::FriisPropagationLossModel", "MinLoss") << ")\n";
+    os << "# tx_power_dbm=" << s.txPowerDbm << " (TxPowerStart=TxPowerEnd, TxGain=RxGain="
+       << AttrDefault("ns3::WifiPhy", "TxGain") << " dB) rx_noise_figure_db=" << s.rxNoiseFigureDb
+       << " noise_dbm=" << std::setprecision(6) << NoiseDbm(20e6, s.rxNoiseFigureDb) << "\n";
+    os << "# preamble_detection="
+       << (s.minRssiDbm == "none" ? std::string("disabled")
+                                  : "ThresholdPreambleDetectionModel MinimumRssi=" + s.minRssiDbm +
+                                        " dBm Threshold=" + std::to_string(s.preambleThresholdDb) +
+                                        " dB")
+       << "\n";
+    os << "# rate_manager=" << s.rateManager
+       << (s.rateManager == "constant" ? " mcs=" + std::to_string(s.constantMcs) : "")
+       << " error_model=" << (s.errorModel == "table" ? "TableBasedErrorRateModel" : "YansErrorRateModel")
+       << "\n";
+    os << "# traffic: UDP CBR " << s.offeredMbps << " Mbit/s per flow, payload "
+       << s.payloadBytes << " bytes, app=" << s.app
+       << ", throughput = UDP payload bytes received by PacketSink; ARP caches pre-filled"
+          " (NeighborCacheHelper); Ipv4AddressHelper's default root queue disc left in place\n";
+    os << "# MAC defaults: BE_MaxAmpduSize=" << AttrDefault("ns3::WifiMac", "BE_MaxAmpduSize")
+       << " BE_MaxAmsduSize=" << AttrDefault("ns3::WifiMac", "BE_MaxAmsduSize")
+       << " FrameRetryLimit=" << AttrDefault("ns3::WifiMac", "FrameRetryLimit")
+       << " WifiMacQueue MaxSize=" << AttrDefault("ns3::WifiMacQueue", "MaxSize")
+       << " MaxDelay=" << AttrDefault("ns3::WifiMacQueue", "MaxDelay") << "\n";
+    os << "# guard interval: HtConfiguration ShortGuardIntervalSupported="
+       << AttrDefault("ns3::HtConfiguration", "ShortGuardIntervalSupported") << "\n";
+}
+
+// ------------------------------------------------------------------------------------------
+// Modes
+// ------------------------------------------------------------------------------------------
+
+int
+ModeCurve(const LinkSettings& s,
+          double fromM,
+          double toM,
+          double stepM,
+          double warmupS,
+          double seconds,
+          uint32_t run,
+          const std::string& out,
+          const std::string& cmdline)
+{
+    std::ostringstream body;
+    double totalWall = 0.0;
+    double totalSim = 0.0;
+    double maxSnrDiff = 0.0;
+    int n = static_cast<int>(std::floor((toM - fromM) / stepM + 1e-9)) + 1;
+    for (int i = 0; i < n; ++i)
+    {
+        double d = fromM + i * stepM;
+        PointResult r = RunPoint(s, d, warmupS, seconds, run);
+        totalWall += r.wallS;
+        totalSim += r.simS;
+        if (r.snrFromPhy)
+        {
+            maxSnrDiff = std::max(maxSnrDiff, std::fabs(r.snrDb - r.snrComputedDb));
+        }
+        double sum = 0.0;
+        double mn = 1e300;
+        double mx = -1e300;
+        for (double v : r.perSecondMbps)
+        {
+            sum += v;
+            mn = std::min(mn, v);
+            mx = std::max(mx, v);
+        }
+        double mean = sum / r.perSecondMbps.size();
+        int top = -1;
+        std::string mix = McsMix(r.mcsTx, &top);
+        body << std::fixed << std::setprecision(1) << d << "," << std::setprecision(3) << r.snrDb
+             << "," << mean << "," << mn << "," << mx << "," << top << "," << mix << "\n";
+        std::cerr << "distance " << d << " m snr " << r.snrDb << " dB mean " << mean
+                  << " Mbit/s (wall " << std::setprecision(2) << r.wallS << " s)\n";
+    }
+    std::ofstream f(out);
+    WriteSettingsHeader(f, s, "curve", cmdline);
+    f << "# distances " << fromM << ".." << toM << " step " << stepM << " m; each distance a fresh"
+      << " simulation (RngSeed=1, RngRun=" << run << "), app starts at 0 s, warm-up " << warmupS
+      << " s, then " << seconds << " measured 1-s bins\n";
+    f << "# snr_db: mean signal-noise of received data MPDUs as reported by the receiver's PHY"
+         " (MonitorSnifferRx); where nothing was received, Friis CalcRxPower minus noise_dbm."
+         " Max |PHY - computed| over this file: "
+      << std::setprecision(4) << maxSnrDiff << " dB\n";
+    f << "# mean/min/max_mbps: over the measured 1-s bins of received UDP payload\n";
+    f << "# top_mcs: HT MCS of most data MPDUs sent in the measured window (-1: none);"
+         " mcs_mix: share of transmitted data MPDUs per MCS (incl. retries)\n";
+    f << "# ns-3 speed: " << std::setprecision(4) << totalSim << " simulated link-seconds in "
+      << totalWall << " wall-seconds (" << totalSim / totalWall << " link-s/s)\n";
+    f << "distance_m,snr_db,mean_mbps,min_mbps,max_mbps,top_mcs,mcs_mix\n";
+    f << body.str();
+    std::cerr << "wrote " << out << " (" << totalSim / totalWall << " link-s/s)\n";
+    return 0;
+}
+
+int
+ModeStep(const LinkSettings& s,
+         double fromM,
+         double toM,
+         double atS,
+         double seconds,
+         double binS,
+         int runs,
+         uint32_t firstRun,
+         const std::string& out,
+         const std::string& cmdline)
+{
+    int nBins = static_cast<int>(std::lround(seconds / binS));
+    std::vector<std::vector<double>> all;
+    for (int k = 0; k < runs; ++k)
+    {
+        RngSeedManager::SetSeed(1);
+        RngSeedManager::SetRun(firstRun + k);
+        Probe probe;
+        TwoNode t = BuildTwoNode(s, fromM, 0.0, seconds + 1.0, &probe);
+        std::vector<double> bins;
+        SampleBins(t.sink, 0.0, binS, nBins, &bins);
+        Ptr<Node> far = t.nodes.Get(1);
+        Simulator::Schedule(Seconds(atS), &SetPosition, far, Vector(toM, 0, 0));
+        Simulator::Stop(Seconds(seconds + 1e-6));
+        Simulator::Run();
+        Simulator::Destroy();
+        all.push_back(bins);
+        std::cerr << "step run " << firstRun + k << " done\n";
+    }
+    std::ofstream f(out);
+    WriteSettingsHeader(f, s, "step", cmdline);
+    f << "# distance " << fromM << " m until t=" << atS << " s, then " << toM
+      << " m (MobilityModel::SetPosition); app starts at t=0; bins of " << binS << " s; " << runs
+      << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
+      << "), mbps = mean over runs, mbps_runK = run K\n";
+    f << "# snr_db before/after the step: " << std::setprecision(4) << ComputedSnrDb(s, fromM)
+      << " / " << ComputedSnrDb(s, toM) << " (Friis CalcRxPower minus noise_dbm)\n";
+    f << "t_start_s,mbps";
+    for (int k = 0; k < runs; ++k)
+    {
+        f << ",mbps_run" << firstRun + k;
+    }
+    f << "\n";
+    for (int i = 0; i < nBins; ++i)
+    {
+        double mean = 0.0;
+        for (const auto& b : all)
+        {
+            mean += b[i];
+        }
+        mean /= runs;
+        f << std::fixed << std::setprecision(2) << i * binS << "," << std::setprecision(3) << mean;
+        for (const auto& b : all)
+        {
+            f << "," << b[i];
+        }
+        f << "\n";
+    }
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
+/// Backhaul -> FGW -> {FAP1, FAP2}, one independent YansWifiChannel per link, IP forwarding at
+/// the FGW, one 70 Mbit/s flow from the Backhaul to each FAP through the FGW.
+int
+ModeRelay(const LinkSettings& s,
+          const std::vector<Vector>& fgwPositions,
+          Vector backhaul,
+          Vector fap1,
+          Vector fap2,
+          double backhaulTxDbm,
+          double warmupS,
+          double seconds,
+          uint32_t run,
+          const std::string& out,
+          const std::string& cmdline)
+{
+    std::ostringstream body;
+    for (const auto& pos : fgwPositions)
+    {
+        RngSeedManager::SetSeed(1);
+        RngSeedManager::SetRun(run);
+        NodeContainer nodes;
+        nodes.Create(4); // 0 backhaul, 1 fgw, 2 fap1, 3 fap2
+        AddMobility(nodes, {backhaul, pos, fap1, fap2});
+        NetDeviceContainer l0 =
+            MakeWifi(s, NodeContainer(nodes.Get(0), nodes.Get(1)), {backhaulTxDbm, s.txPowerDbm});
+        NetDeviceContainer l1 =
+            MakeWifi(s, NodeContainer(nodes.Get(1), nodes.Get(2)), {s.txPowerDbm, s.txPowerDbm});
+        NetDeviceContainer l2 =
+            MakeWifi(s, NodeContainer(nodes.Get(1), nodes.Get(3)), {s.txPowerDbm, s.txPowerDbm});
+        InternetStackHelper internet;
+        internet.Install(nodes);
+        Ipv4AddressHelper ipv4;
+        ipv4.SetBase("10.1.1.0", "255.255.255.0");
+        ipv4.Assign(l0);
+        ipv4.SetBase("10.1.2.0", "255.255.255.0");
+        Ipv4InterfaceContainer i1 = ipv4.Assign(l1);
+        ipv4.SetBase("10.1.3.0", "255.255.255.0");
+        Ipv4InterfaceContainer i2 = ipv4.Assign(l2);
+        Ipv4GlobalRoutingHelper::PopulateRoutingTables();
+        NeighborCacheHelper neighbors;
+        neighbors.PopulateNeighborCache();
+        double stop = warmupS + seconds;
+        Ptr<PacketSink> s1 = AddFlow(s, nodes.Get(0), nodes.Get(2), i1.GetAddress(1), 9, 0.0, stop + 1);
+        Ptr<PacketSink> s2 = AddFlow(s, nodes.Get(0), nodes.Get(3), i2.GetAddress(1), 10, 0.0, stop + 1);
+        std::vector<double> b1;
+        std::vector<double> b2;
+        int n = static_cast<int>(std::lround(seconds));
+        SampleBins(s1, warmupS, 1.0, n, &b1);
+        SampleBins(s2, warmupS, 1.0, n, &b2);
+        Simulator::Stop(Seconds(stop + 1e-6));
+        Simulator::Run();
+        Simulator::Destroy();
+        auto dist = [](Vector a, Vector b) { return CalculateDistance(a, b); };
+        LinkSettings sb = s;
+        sb.txPowerDbm = backhaulTxDbm;
+        double m1 = 0.0;
+        double m2 = 0.0;
+        for (int i = 0; i < n; ++i)
+        {
+            m1 += b1[i] / n;
+            m2 += b2[i] / n;
+            body << std::fixed << std::setprecision(1) << pos.x << "," << pos.y << ","
+                 << dist(pos, backhaul) << "," << dist(pos, fap1) << "," << dist(pos, fap2) << ","
+                 << std::setprecision(3) << ComputedSnrDb(sb, dist(pos, backhaul)) << ","
+                 << ComputedSnrDb(s, dist(pos, fap1)) << "," << ComputedSnrDb(s, dist(pos, fap2))
+                 << "," << std::setprecision(1) << warmupS + i << "," << std::setprecision(3)
+                 << b1[i] << "," << b2[i] << "\n";
+        }
+        std::cerr << "FGW (" << pos.x << "," << pos.y << "): FAP1 " << m1 << " FAP2 " << m2
+                  << " Mbit/s\n";
+    }
+    std::ofstream f(out);
+    WriteSettingsHeader(f, s, "relay", cmdline);
+    f << "# nodes: backhaul (" << backhaul.x << "," << backhaul.y << "), fap1 (" << fap1.x << ","
+      << fap1.y << "), fap2 (" << fap2.x << "," << fap2.y << "), all at z=0; backhaul tx power "
+      << backhaulTxDbm << " dBm, FGW and FAPs " << s.txPowerDbm << " dBm\n";
+    f << "# three independent YansWifiChannels (backhaul-fgw, fgw-fap1, fgw-fap2; FGW has one"
+         " device per link), static routes by Ipv4GlobalRoutingHelper, IP forwarding at the FGW;"
+         " one UDP flow of "
+      << s.offeredMbps << " Mbit/s from the backhaul to each FAP (the backhaul link offers "
+      << 2 * s.offeredMbps << " Mbit/s)\n";
+    f << "# each FGW position a fresh simulation (RngSeed=1, RngRun=" << run << "), warm-up "
+      << warmupS << " s, then " << seconds << " 1-s bins; t_start_s = bin start\n";
+    f << "# snr_*_db: Friis CalcRxPower minus noise_dbm at the receiver of each hop\n";
+    f << "fgw_x_m,fgw_y_m,d_backhaul_m,d_fap1_m,d_fap2_m,snr_backhaul_db,snr_fap1_db,snr_fap2_db,"
+         "t_start_s,fap1_mbps,fap2_mbps\n";
+    f << body.str();
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
+int
+ModeSpeed(const LinkSettings& s, const std::vector<double>& distances, double seconds, uint32_t run)
+{
+    std::ostringstream json;
+    json << "{\"ns3_version\": \"3.44\", \"seconds\": " << seconds << ", \"links\": [";
+    for (size_t i = 0; i < distances.size(); ++i)
+    {
+        PointResult r = RunPoint(s, distances[i], 0.0, seconds, run);
+        double mean = 0.0;
+        for (double v : r.perSecondMbps)
+        {
+            mean += v / r.perSecondMbps.size();
+        }
+        double rate = r.simS / r.wallS;
+        std::cout << "distance " << distances[i] << " m: " << mean << " Mbit/s delivered, "
+                  << r.simS << " link-s in " << r.wallS << " wall-s = " << rate
+                  << " link-s per wall-s\n";
+        json << (i ? ", " : "") << "{\"distance_m\": " << distances[i]
+             << ", \"mean_mbps\": " << mean << ", \"wall_s\": " << r.wallS
+             << ", \"link_seconds_per_wall_second\": " << rate << "}";
+    }
+    json << "]}";
+    std::cout << json.str() << std::endl;
+    return 0;
+}
+
+/// Prints attribute defaults of the TypeIds that shape the link and values read off a built device.
+int
+ModeFacts(const LinkSettings& s)
+{
+    const std::vector<std::string> types = {"ns3::WifiPhy",
+                                            "ns3::YansWifiPhy",
+                                            "ns3::ThresholdPreambleDetectionModel",
+                                            "ns3::FriisPropagationLossModel",
+                                            "ns3::TableBasedErrorRateModel",
+                                            "ns3::MinstrelHtWifiManager",
+                                            "ns3::IdealWifiManager",
+                                            "ns3::WifiRemoteStationManager",
+                                            "ns3::WifiMac",
+                                            "ns3::AdhocWifiMac",
+                                            "ns3::Txop",
+                                            "ns3::QosTxop",
+                                            "ns3::WifiMacQueue",
+                                            "ns3::HtConfiguration",
+                                            "ns3::HtFrameExchangeManager",
+                                            "ns3::QosFrameExchangeManager",
+                                            "ns3::BlockAckManager",
+                                            "ns3::MpduAggregator",
+                                            "ns3::OnOffApplication",
+                                            "ns3::ArpCache",
+                                            "ns3::FqCoDelQueueDisc"};
+    for (const auto& name : types)
+    {
+        TypeId tid;
+        if (!TypeId::LookupByNameFailSafe(name, &tid))
+        {
+            std::cout << "[" << name << "] not registered\n";
+            continue;
+        }
+        std::cout << "[" << name << "]\n";
+        for (std::size_t i = 0; i < tid.GetAttributeN(); ++i)
+        {
+            TypeId::AttributeInformation info = tid.GetAttribute(i);
+            std::string v = info.initialValue ? info.initialValue->SerializeToString(info.checker)
+                                              : "?";
+            std::cout << "  " << info.name << " = " << v << "\n";
+        }
+    }
+
+    // Values of a built ad-hoc 802.11n device (they depend on standard and MAC type).
+    Probe probe;
+    TwoNode t = BuildTwoNode(s, 100.0, 0.0, 1.0, &probe);
+    Ptr<WifiNetDevice> dev = DynamicCast<WifiNetDevice>(t.devices.Get(0));
+    Ptr<WifiPhy> phy = dev->GetPhy();
+    Ptr<WifiMac> mac = dev->GetMac();
+    Ptr<QosTxop> be = mac->GetQosTxop(AC_BE);
+    std::cout << "[built AdhocWifiMac 802.11n device]\n";
+    std::cout << "  frequency_mhz = " << phy->GetFrequency() << "\n";
+    std::cout << "  channel_number = " << +phy->GetChannelNumber() << "\n";
+    std::cout << "  channel_width_mhz = " << phy->GetChannelWidth() << "\n";
+    std::cout << "  slot_us = " << phy->GetSlot().GetMicroSeconds() << "\n";
+    std::cout << "  sifs_us = " << phy->GetSifs().GetMicroSeconds() << "\n";
+    std::cout << "  pifs_us = " << phy->GetPifs().GetMicroSeconds() << "\n";
+    std::cout << "  ack_timeout_us = " << phy->GetSifs().GetMicroSeconds() << "+slot+ack (derived by FEM)\n";
+    std::cout << "  be_cwmin = " << be->GetMinCw(0) << "\n";
+    std::cout << "  be_cwmax = " << be->GetMaxCw(0) << "\n";
+    std::cout << "  be_aifsn = " << +be->GetAifsn(0) << "\n";
+    std::cout << "  be_txop_limit_us = " << be->GetTxopLimit(0).GetMicroSeconds() << "\n";
+    std::cout << "  max_ppdu_time_ht_mf_us = " << GetPpduMaxTime(WIFI_PREAMBLE_HT_MF).GetMicroSeconds() << "\n";
+    std::cout << "  max_psdu_size_ht = " << WifiPhy::GetMaxPsduSize(WIFI_MOD_CLASS_HT) << "\n";
+    std::cout << "  noise_dbm_20mhz_nf7 = " << NoiseDbm(20e6, 7.0) << "\n";
+    std::cout << "  mpdu_buffer_size = " << mac->GetMpduBufferSize() << "\n";
+    std::cout << "  short_guard_interval_supported = "
+              << dev->GetHtConfiguration()->GetShortGuardIntervalSupported() << "\n";
+    // PPDU durations of a single 1400-byte-payload MPDU and of an ACK / BlockAck, per MCS.
+    for (int mcs = 0; mcs <= 7; ++mcs)
+    {
+        WifiTxVector v;
+        v.SetMode(HtPhy::GetHtMcs(mcs));
+        v.SetPreambleType(WIFI_PREAMBLE_HT_MF);
+        v.SetChannelWidth(20);
+        v.SetGuardInterval(NanoSeconds(800));
+        v.SetNss(1);
+        std::cout << "  ht_mcs" << mcs << "_rate_mbps = " << HtPhy::GetHtMcs(mcs).GetDataRate(v) / 1e6
+                  << "  ppdu_us(1500 B psdu) = "
+                  << WifiPhy::CalculateTxDuration(1500, v, WIFI_PHY_BAND_2_4GHZ).GetMicroSeconds()
+                  << "  ppdu_us(65535 B psdu) = "
+                  << WifiPhy::CalculateTxDuration(65535, v, WIFI_PHY_BAND_2_4GHZ).GetMicroSeconds()
+                  << "\n";
+    }
+    Simulator::Destroy();
+    return 0;
+}
+
+std::vector<double>
+ParseList(const std::string& text)
+{
+    std::vector<double> v;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ','))
+    {
+        if (!item.empty())
+        {
+            v.push_back(std::stod(item));
+        }
+    }
+    return v;
+}
+
+Vector
+ParseXy(const std::string& text)
+{
+    std::vector<double> v = ParseList(text);
+    NS_ABORT_MSG_IF(v.size() != 2, "expected x,y but got " << text);
+    return Vector(v[0], v[1], 0);
+}
+
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+    const std::string cmdline = JoinArgs(argc, argv);
+    LinkSettings s;
+    std::string mode = "curve";
+    std::string out;
+    double fromM = 25;
+    double toM = 1600;
+    double stepM = 25;
+    double warmupS = 2;
+    double seconds = 10;
+    uint32_t run = 1;
+    int runs = 1;
+    double atS = 10;
+    double binS = 0.1;
+    std::string distances = "50,800";
+    std::string fgw = "25,25;300,500;500,500;667,500";
+    std::string backhaul = "0,500";
+    std::string fap1 = "1000,1000";
+    std::string fap2 = "1000,0";
+    double backhaulTxDbm = std::nan("");
+
+    CommandLine cmd(__FILE__);
+    cmd.AddValue("mode", "curve | step | relay | speed | facts", mode);
+    cmd.AddValue("out", "output CSV path (curve, step, relay)", out);
+    cmd.AddValue("txPowerDbm", "transmit power (TxPowerStart = TxPowerEnd), dBm", s.txPowerDbm);
+    cmd.AddValue("friisFrequencyHz", "FriisPropagationLossModel Frequency, Hz", s.friisFrequencyHz);
+    cmd.AddValue("minRssiDbm", "ThresholdPreambleDetectionModel MinimumRssi in dBm, or none", s.minRssiDbm);
+    cmd.AddValue("preambleThresholdDb", "ThresholdPreambleDetectionModel Threshold, dB", s.preambleThresholdDb);
+    cmd.AddValue("rxNoiseFigureDb", "RxNoiseFigure, dB", s.rxNoiseFigureDb);
+    cmd.AddValue("rateManager", "minstrel-ht | ideal | constant", s.rateManager);
+    cmd.AddValue("constantMcs", "HT MCS for rateManager=constant", s.constantMcs);
+    cmd.AddValue("errorModel", "table | yans", s.errorModel);
+    cmd.AddValue("offeredMbps", "offered UDP load per flow, Mbit/s", s.offeredMbps);
+    cmd.AddValue("payloadBytes", "UDP payload per packet, bytes", s.payloadBytes);
+    cmd.AddValue("app", "onoff | udpclient", s.app);
+    cmd.AddValue("fromM", "curve: first distance / step: distance before the step, m", fromM);
+    cmd.AddValue("toM", "curve: last distance / step: distance after the step, m", toM);
+    cmd.AddValue("stepM", "curve: distance step, m", stepM);
+    cmd.AddValue("warmupS", "curve/relay: unmeasured seconds before the measured ones", warmupS);
+    cmd.AddValue("seconds", "measured seconds (curve, relay, speed) or total seconds (step)", seconds);
+    cmd.AddValue("run", "RngRun (first run for step)", run);
+    cmd.AddValue("runs", "step: number of runs averaged", runs);
+    cmd.AddValue("atS", "step: time of the step, s", atS);
+    cmd.AddValue("binS", "step: bin width, s", binS);
+    cmd.AddValue("distances", "speed: comma-separated distances, m", distances);
+    cmd.AddValue("fgw", "relay: FGW positions x,y;x,y;...", fgw);
+    cmd.AddValue("backhaul", "relay: backhaul position x,y", backhaul);
+    cmd.AddValue("fap1", "relay: FAP1 position x,y", fap1);
+    cmd.AddValue("fap2", "relay: FAP2 position x,y", fap2);
+    cmd.AddValue("backhaulTxPowerDbm", "relay: backhaul tx power (default: txPowerDbm)", backhaulTxDbm);
+    cmd.Parse(argc, argv);
+
+    if (s.minRssiDbm != "none")
+    {
+        (void)std::stod(s.minRssiDbm); // fails loudly on a malformed value
+    }
+    if (mode != "speed" && mode != "facts" && out.empty())
+    {
+        std::cerr << "--out is required for mode " << mode << "\n";
+        return 2;
+    }
+    if (mode == "curve")
+    {
+        return ModeCurve(s, fromM, toM, stepM, warmupS, seconds, run, out, cmdline);
+    }
+    if (mode == "step")
+    {
+        return ModeStep(s, fromM, toM, atS, seconds, binS, runs, run, out, cmdline);
+    }
+    if (mode == "relay")
+    {
+        std::vector<Vector> positions;
+        std::stringstream ss(fgw);
+        std::string item;
+        while (std::getline(ss, item, ';'))
+        {
+            positions.push_back(ParseXy(item));
+        }
+        double bh = std::isnan(backhaulTxDbm) ? s.txPowerDbm : backhaulTxDbm;
+        return ModeRelay(s, positions, ParseXy(backhaul), ParseXy(fap1), ParseXy(fap2), bh,
+                         warmupS, seconds, run, out, cmdline);
+    }
+    if (mode == "speed")
+    {
+        return ModeSpeed(s, ParseList(distances), seconds, run);
+    }
+    if (mode == "facts")
+    {
+        return ModeFacts(s);
+    }
+    std::cerr << "--mode must be curve, step, relay, speed or facts, not " << mode << "\n";
+    return 2;
+}
