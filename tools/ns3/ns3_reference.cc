@@ -367,6 +367,9 @@ RunPoint(const LinkSettings& s, double distanceM, double warmupS, double seconds
 {
     RngSeedManager::SetSeed(1);
     RngSeedManager::SetRun(run);
+    // Automatic stream numbers are global and survive Simulator::Destroy; reset them so each
+    // simulation point is the same whether run alone or inside a sweep.
+    RngSeedManager::ResetNextStreamIndex();
     Probe probe;
     const double appStart = 0.0;
     const double stop = warmupS + seconds;
@@ -547,6 +550,7 @@ ModeStep(const LinkSettings& s,
     {
         RngSeedManager::SetSeed(1);
         RngSeedManager::SetRun(firstRun + k);
+        RngSeedManager::ResetNextStreamIndex();
         Probe probe;
         TwoNode t = BuildTwoNode(s, fromM, 0.0, seconds + 1.0, &probe);
         std::vector<double> bins;
@@ -612,6 +616,7 @@ ModeRelay(const LinkSettings& s,
     {
         RngSeedManager::SetSeed(1);
         RngSeedManager::SetRun(run);
+        RngSeedManager::ResetNextStreamIndex();
         NodeContainer nodes;
         nodes.Create(4); // 0 backhaul, 1 fgw, 2 fap1, 3 fap2
         AddMobility(nodes, {backhaul, pos, fap1, fap2});

@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Build the ns-3 reference program if needed and produce the reference CSVs.
+
+The CSVs under ``tests/data/ns3/`` were made by this script; each one records, in its ``#``
+header, the exact command line of ``ns3-reference`` that wrote it. ns-3 is never a dependency of
+fgw-service: it lives in a venv of its own (``python3 -m venv V && V/bin/pip install ns3``), whose
+interpreter this script is given with ``--python`` or ``NS3_PYTHON``.
+
+Usage::
+
+    python tools/ns3/run_reference.py --python /tmp/ns3venv/bin/python            # every job
+    python tools/ns3/run_reference.py --list                                       # names only
+    python tools/ns3/run_reference.py --only curve_default step_improve_20dbm_2412 # a subset
+    python tools/ns3/run_reference.py --out-dir /tmp/ns3out                        # elsewhere
+
+Runs one ns-3 process at a time (ns-3 is single-threaded; the machine is shared). Standard
+library only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+DEFAULT_OUT = REPO / "tests" / "data" / "ns3"
+DEFAULT_PYTHON = "/tmp/ns3venv/bin/python"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One invocation of the reference program that writes one file.
+
+    Attributes:
+        name: file stem of the output (``<name>.csv``, or ``<name>.txt`` / ``.json``).
+        args: arguments of ``ns3-reference`` other than ``--out``.
+        what: one line saying what the file is for.
+        stdout: if true the program's stdout is the output (facts, speed) instead of ``--out``.
+    """
+
+    name: str
+    args: tuple[str, ...]
+    what: str
+    stdout: bool = False
+
+    @property
+    def filename(self) -> str:
+        """Output file name inside the output directory."""
+        if not self.stdout:
+            return f"{self.name}.csv"
+        return f"{self.name}.txt"
+
+
+def _curve(name: str, what: str, *args: str) -> Job:
+    return Job(name, ("--mode=curve", *args), what)
+
+
+# Transmit power / propagation-frequency / preamble-threshold grid. 2.412e9 is channel 1's centre
+# frequency (what a user who "uses channel 1" expects Friis to use); 5.15e9 is the default of
+# FriisPropagationLossModel::Frequency in ns-3 3.44.
+JOBS: tuple[Job, ...] = (
+    Job("ns3_defaults", ("--mode=facts",), "ns-3 3.44 attribute defaults and built-device values",
+        stdout=True),
+    _curve("curve_default", "pure ns-3 defaults: 16.0206 dBm, Friis at 5.15 GHz, MinimumRssi -82"),
+    _curve("curve_yans_default", "as curve_default with YansErrorRateModel", "--errorModel=yans"),
+    _curve("curve_10dbm_5150_rssi82", "10 dBm, Friis 5.15 GHz, MinimumRssi -82",
+           "--txPowerDbm=10"),
+    _curve("curve_20dbm_5150_rssi82", "20 dBm, Friis 5.15 GHz, MinimumRssi -82",
+           "--txPowerDbm=20"),
+    _curve("curve_25dbm_5150_rssi82", "25 dBm, Friis 5.15 GHz, MinimumRssi -82",
+           "--txPowerDbm=25"),
+    _curve("curve_30dbm_5150_rssi82", "30 dBm, Friis 5.15 GHz, MinimumRssi -82",
+           "--txPowerDbm=30"),
+    _curve("curve_16dbm_2412_rssi82", "16.0206 dBm, Friis 2.412 GHz, MinimumRssi -82",
+           "--friisFrequencyHz=2.412e9"),
+    _curve("curve_16dbm_2412_nopd", "16.0206 dBm, Friis 2.412 GHz, preamble detection off",
+           "--friisFrequencyHz=2.412e9", "--minRssiDbm=none"),
+    _curve("curve_10dbm_2412_rssi82", "10 dBm, Friis 2.412 GHz, MinimumRssi -82",
+           "--txPowerDbm=10", "--friisFrequencyHz=2.412e9"),
+    _curve("curve_20dbm_2412_rssi82", "20 dBm, Friis 2.412 GHz, MinimumRssi -82",
+           "--txPowerDbm=20", "--friisFrequencyHz=2.412e9"),
+    _curve("curve_20dbm_2412_nopd", "20 dBm, Friis 2.412 GHz, preamble detection off",
+           "--txPowerDbm=20", "--friisFrequencyHz=2.412e9", "--minRssiDbm=none"),
+    _curve("curve_yans_16dbm_2412_nopd", "as curve_16dbm_2412_nopd with YansErrorRateModel",
+           "--friisFrequencyHz=2.412e9", "--minRssiDbm=none", "--errorModel=yans"),
+    _curve("curve_ideal_16dbm_2412_nopd", "as curve_16dbm_2412_nopd with IdealWifiManager",
+           "--friisFrequencyHz=2.412e9", "--minRssiDbm=none", "--rateManager=ideal"),
+    _curve("curve_ideal_default", "as curve_default with IdealWifiManager",
+           "--rateManager=ideal"),
+    Job("step_improve_20dbm_2412", ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
+                                    "--fromM=900", "--toM=300", "--atS=10", "--seconds=25",
+                                    "--binS=0.1", "--runs=5"),
+        "step 900 m -> 300 m at t=10 s, 20 dBm, Friis 2.412 GHz, MinimumRssi -82, 5 runs"),
+    Job("step_degrade_20dbm_2412", ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
+                                    "--fromM=300", "--toM=900", "--atS=10", "--seconds=25",
+                                    "--binS=0.1", "--runs=5"),
+        "step 300 m -> 900 m at t=10 s, 20 dBm, Friis 2.412 GHz, MinimumRssi -82, 5 runs"),
+    Job("step_improve_default", ("--mode=step", "--fromM=300", "--toM=100", "--atS=10",
+                                 "--seconds=25", "--binS=0.1", "--runs=5"),
+        "step 300 m -> 100 m at t=10 s, pure ns-3 defaults, 5 runs"),
+    Job("step_degrade_default", ("--mode=step", "--fromM=100", "--toM=300", "--atS=10",
+                                 "--seconds=25", "--binS=0.1", "--runs=5"),
+        "step 100 m -> 300 m at t=10 s, pure ns-3 defaults, 5 runs"),
+    Job("relay_20dbm_2412_rssi82", ("--mode=relay", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
+                                    "--fgw=25,25;200,500;400,500;500,500;667,500;800,500;500,250",
+                                    "--warmupS=2", "--seconds=10"),
+        "two-FAP relay (Backhaul (0,500), FAPs (1000,1000), (1000,0)), 20 dBm, Friis 2.412 GHz"),
+    Job("speed", ("--mode=speed", "--distances=50,300,800", "--seconds=20",
+                  "--txPowerDbm=20", "--friisFrequencyHz=2.412e9", "--minRssiDbm=none"),
+        "ns-3 speed: link-seconds per wall-second, busy short link and long links", stdout=True),
+)
+
+
+def find_binary(python: str, rebuild: bool) -> Path:
+    """Return the reference program, building it with build.sh when missing or asked to."""
+    build_dir = Path(os.environ.get("NS3_BUILD_DIR", HERE / "build"))
+    binary = build_dir / "ns3-reference"
+    source = HERE / "ns3_reference.cc"
+    stale = binary.exists() and binary.stat().st_mtime < source.stat().st_mtime
+    if rebuild or stale or not binary.exists():
+        subprocess.run(["bash", str(HERE / "build.sh"), python], check=True)
+    return binary
+
+
+def run_job(binary: Path, job: Job, out_dir: Path) -> float:
+    """Run one job (from the repository root, so headers show relative paths); return wall s."""
+    out = out_dir / job.filename
+    rel_binary = os.path.relpath(binary, REPO)
+    rel_out = os.path.relpath(out, REPO)
+    cmd = [rel_binary, *job.args]
+    start = time.monotonic()
+    if job.stdout:
+        result = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True)
+        tmp = out.with_suffix(out.suffix + ".tmp")
+        tmp.write_text(f"# command: {' '.join(cmd)}\n# {job.what}\n{result.stdout}")
+        tmp.replace(out)
+    else:
+        tmp_rel = rel_out + ".tmp"
+        subprocess.run([*cmd, f"--out={tmp_rel}"], cwd=REPO, check=True,
+                       stderr=subprocess.DEVNULL)
+        # The header records --out=<file>.tmp; rewrite it to the final name before the rename.
+        tmp_path = REPO / tmp_rel
+        text = tmp_path.read_text().replace(f"--out={tmp_rel}", f"--out={rel_out}", 1)
+        tmp_path.write_text(text)
+        tmp_path.replace(out)
+    return time.monotonic() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--python", default=os.environ.get("NS3_PYTHON", DEFAULT_PYTHON),
+                        help="interpreter of the venv holding `pip install ns3` "
+                             "(default: $NS3_PYTHON or /tmp/ns3venv/bin/python)")
+    parser.add_argument("--out-dir", type=Path, default=DEFAULT_OUT,
+                        help="where to write (default: tests/data/ns3)")
+    parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these jobs")
+    parser.add_argument("--list", action="store_true", help="list the jobs and exit")
+    parser.add_argument("--rebuild", action="store_true", help="rebuild the program first")
+    args = parser.parse_args(argv)
+
+    names = {job.name for job in JOBS}
+    if args.list:
+        for job in JOBS:
+            print(f"{job.filename:40s} {job.what}")
+        return 0
+    if args.only:
+        unknown = sorted(set(args.only) - names)
+        if unknown:
+            print(f"run_reference.py: --only: unknown job(s) {', '.join(unknown)}", file=sys.stderr)
+            return 2
+    jobs = [job for job in JOBS if not args.only or job.name in args.only]
+    try:
+        binary = find_binary(args.python, args.rebuild)
+    except subprocess.CalledProcessError as exc:
+        print(f"run_reference.py: build failed ({exc})", file=sys.stderr)
+        return 2
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    for job in jobs:
+        wall = run_job(binary, job, args.out_dir)
+        print(f"{job.filename:40s} {wall:7.1f} s  {job.what}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
