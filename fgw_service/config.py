@@ -51,6 +51,8 @@ __all__ = [
     "LinkSettings",
     "FlightSettings",
     "EpisodeSettings",
+    "ObservationSettings",
+    "TrafficSettings",
     "RewardSettings",
     "DQNSettings",
     "TrainingSettings",
@@ -237,6 +239,26 @@ class EpisodeSettings(_Strict):
     seed: Annotated[int, Field(ge=0)] = 0
 
 
+class ObservationSettings(_Strict):
+    """What the policy observes besides the FGW's coordinates and distances (the paper: link
+    throughput in the asymmetric and moving-FAP scenarios, none with two FAPs)."""
+
+    include_throughput: bool = True
+    throughput_scale_mbps: PositiveFloat = 70.0
+
+
+class TrafficSettings(_Strict):
+    """How traffic crosses the links.
+
+    ``per_link``: every link carries its own saturated flow (the offered load of its radio
+    settings), and each link's throughput is measured on its own. ``relayed``: the Backhaul sends
+    one flow to every FAP through the FGW, so the Backhaul -> FGW link carries all of them and a
+    FAP receives at most what both hops deliver.
+    """
+
+    mode: Literal["per_link", "relayed"] = "per_link"
+
+
 class RewardSettings(_Strict):
     """The paper's balance reward: ``a + b - weight * |a - b|`` over SNR (dB) or throughput."""
 
@@ -281,7 +303,9 @@ class Scenario(_Strict):
     radio: RadioSettings = RadioSettings()
     links: list[LinkSettings] = Field(min_length=2)
     flight: FlightSettings = FlightSettings()
+    traffic: TrafficSettings = TrafficSettings()
     episode: EpisodeSettings = EpisodeSettings()
+    observation: ObservationSettings = ObservationSettings()
     reward: RewardSettings = RewardSettings()
     training: TrainingSettings = TrainingSettings()
 
