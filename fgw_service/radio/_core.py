@@ -1,0 +1,518 @@
+"""The TXOP loop of one link and ns-3's Minstrel-HT, compiled with numba.
+
+This module is private: ``link.Link`` prepares the arrays and calls :func:`run_link`. It is
+written against numba's nopython subset (flat numpy arrays, scalar helpers) because the training
+environment needs thousands of link-seconds per wall-second and the per-TXOP logic (rate
+control, aggregation, per-MPDU losses, backoff) does not vectorise.
+
+Randomness: the kernel never draws numbers itself. It consumes a block of uniform numbers in
+[0, 1) produced by the caller's seeded ``numpy.random.Generator``, and returns early when fewer
+than :data:`RNG_RESERVE` remain so that the caller can refill the block and call again.
+
+Minstrel-HT follows ns-3 3.44's ``MinstrelHtWifiManager`` (minstrel-ht-wifi-manager.cc): per-rate
+attempt/success counters, the EWMA of the success probability in percent (integer percentage of
+the interval, weight ``EWMA`` = 75 on the old value), throughput = min(p, 90 %) / perfect time
+(zero below 10 %), max-throughput, second max-throughput and max-probability rates (with the
+75 % rule), the retry chain (MaxTp, MaxTp2, MaxProb; sampling: sample, MaxTp2, MaxProb) and
+its per-rate retry counts fitted into 6 ms, the sample table (10 columns), the sampling budget
+(sampleWait = 16 + 2 avgAmpduLen, sampleTries, sampleCount = 8 per group and interval), the
+"slow sample" rule and non-aggregated sample frames, and the statistics update every 50 ms.
+Also ns-3's reporting order on a missed BlockAck (ReportDataFailed, then ReportAmpduTxStatus
+with zero successes), which counts the failed MPDUs against the rate chosen after the first
+step down of the chain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Uniform numbers the kernel keeps in reserve (one TXOP uses at most 64 + 5).
+RNG_RESERVE = 80
+
+# Manager kinds.
+MGR_MINSTREL = 0
+MGR_IDEAL = 1
+MGR_CONSTANT = 2
+
+# Minstrel integer station state (index into ``mi``).
+MAX_TP = 0
+MAX_TP2 = 1
+MAX_PROB = 2
+TXRATE = 3
+LONG_RETRY = 4
+IS_SAMPLING = 5
+SAMPLE_RATE = 6
+SAMPLE_WAIT = 7
+SAMPLE_TRIES = 8
+SAMPLE_COUNT = 9
+NUM_SAMPLES_SLOW = 10
+AVG_AMPDU_LEN = 11
+AMPDU_LEN = 12
+AMPDU_PKT_COUNT = 13
+TOTAL_PKTS = 14
+SAMPLE_PKTS = 15
+SAMPLE_GROUP = 16
+N_MI = 17
+
+# Minstrel per-rate integer arrays (rows of ``ri``).
+R_ATT = 0
+R_SUCC = 1
+R_SUCC_HIST = 2
+R_ATT_HIST = 3
+R_SKIPPED = 4
+R_RETRY = 5
+R_RETRY_UPDATED = 6
+N_RI = 7
+
+# Minstrel per-rate float arrays (rows of ``rf``).
+F_EWMA = 0
+F_PROB = 1
+F_EWMSD = 2
+F_THR = 3
+F_PERFECT = 4
+F_MIDDLE = 5
+N_RF = 6
+
+# Group arrays (rows of ``gi``).
+G_INDEX = 0
+G_COL = 1
+G_MAX_TP = 2
+G_MAX_TP2 = 3
+G_MAX_PROB = 4
+G_STREAMS = 5
+N_GI = 6
+
+# MAC integer state.
+M_CW = 0
+M_QUEUE = 1
+M_BAR_PENDING = 2
+M_BACKOFF = 3
+M_RNG_POS = 4
+M_BAR_RETRIES = 5
+N_MS = 6
+
+# MAC float state.
+T_NEXT = 0  # end of the previous exchange (the medium is idle from here)
+T_ARRIVAL = 1  # time of the next application packet
+N_TS = 2
+
+# Minstrel configuration (``mcfg``).
+C_UPDATE_S = 0
+C_EWMA = 1
+C_SLOT_S = 2
+C_ACK_TIME_S = 3
+N_MCFG = 4
+
+N_RATES = 8  # rates per Minstrel group (HT MCS 0-7 of the group's stream count)
+
+
+# ------------------------------------------------------------------------------------------
+# Minstrel-HT
+# ------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _calc_retransmits(ri, rf, mi, mcfg, idx):
+    """CalculateRetransmits: how many tries of this rate fit in 6 ms (at least 2, at most 7)."""
+    if rf[F_EWMA, idx] < 1.0:
+        ri[R_RETRY, idx] = 1
+        return
+    ri[R_RETRY, idx] = 2
+    ri[R_RETRY_UPDATED, idx] = 1
+    slot = mcfg[C_SLOT_S]
+    ack_time = mcfg[C_ACK_TIME_S]
+    data_tx = rf[F_PERFECT, idx] + rf[F_MIDDLE, idx] * (mi[AVG_AMPDU_LEN] - 1)
+    cw = 15
+    cw_max = 1023
+    cw_time = (cw // 2) * slot
+    cw = min((cw + 1) * 2, cw_max)
+    cw_time += (cw // 2) * slot
+    cw = min((cw + 1) * 2, cw_max)
+    tx_time = cw_time + 2.0 * (data_tx + ack_time)
+    while True:
+        cw_time = (cw // 2) * slot
+        cw = min((cw + 1) * 2, cw_max)
+        tx_time += cw_time + ack_time + data_tx
+        if not tx_time < 6e-3:
+            break
+        ri[R_RETRY, idx] += 1
+        if not ri[R_RETRY, idx] < 7:
+            break
+
+
+@njit(cache=True)
+def _set_best_tp(ri, rf, mi, gi, idx):
+    """SetBestStationThRates: keep the two highest-throughput rates, station-wide and per group."""
+    g = idx // N_RATES
+    prob = rf[F_EWMA, idx]
+    th = rf[F_THR, idx]
+    a = mi[MAX_TP]
+    b = mi[MAX_TP2]
+    if th > rf[F_THR, a] or (th == rf[F_THR, a] and prob > rf[F_EWMA, a]):
+        mi[MAX_TP2] = a
+        mi[MAX_TP] = idx
+    elif th > rf[F_THR, b] or (th == rf[F_THR, b] and prob > rf[F_EWMA, b]):
+        mi[MAX_TP2] = idx
+    a = gi[G_MAX_TP, g]
+    b = gi[G_MAX_TP2, g]
+    if th > rf[F_THR, a] or (th == rf[F_THR, a] and prob > rf[F_EWMA, a]):
+        gi[G_MAX_TP2, g] = a
+        gi[G_MAX_TP, g] = idx
+    elif th > rf[F_THR, b] or (th == rf[F_THR, b] and prob > rf[F_EWMA, b]):
+        gi[G_MAX_TP2, g] = idx
+
+
+@njit(cache=True)
+def _set_best_prob(rf, mi, gi, idx):
+    """SetBestProbabilityRate: above 75 % prefer throughput, below prefer probability."""
+    g = idx // N_RATES
+    p = mi[MAX_PROB]
+    if rf[F_EWMA, idx] > 75.0:
+        cur = rf[F_THR, idx]
+        if cur > rf[F_THR, p]:
+            mi[MAX_PROB] = idx
+        if cur > rf[F_THR, gi[G_MAX_PROB, g]]:
+            gi[G_MAX_PROB, g] = idx
+    else:
+        if rf[F_EWMA, idx] > rf[F_EWMA, p]:
+            mi[MAX_PROB] = idx
+        if rf[F_EWMA, idx] > rf[F_EWMA, gi[G_MAX_PROB, g]]:
+            gi[G_MAX_PROB, g] = idx
+
+
+@njit(cache=True)
+def _update_stats(ri, rf, mi, mf, gi, mcfg, now):
+    """UpdateStats: fold the interval's counters into the EWMA and re-rank the rates."""
+    mf[0] = now + mcfg[C_UPDATE_S]
+    mi[NUM_SAMPLES_SLOW] = 0
+    mi[SAMPLE_COUNT] = 0
+    ewma = mcfg[C_EWMA]
+    if mi[AMPDU_PKT_COUNT] > 0:
+        new_len = mi[AMPDU_LEN] // mi[AMPDU_PKT_COUNT]
+        mi[AVG_AMPDU_LEN] = (new_len * (100 - int(ewma)) + mi[AVG_AMPDU_LEN] * int(ewma)) // 100
+        mi[AMPDU_LEN] = 0
+        mi[AMPDU_PKT_COUNT] = 0
+    mi[MAX_TP] = 0
+    mi[MAX_TP2] = 0
+    mi[MAX_PROB] = 0
+    n_groups = gi.shape[1]
+    for g in range(n_groups):
+        mi[SAMPLE_COUNT] += 1
+        low = g * N_RATES
+        gi[G_MAX_TP, g] = low
+        gi[G_MAX_TP2, g] = low
+        gi[G_MAX_PROB, g] = low
+        for i in range(N_RATES):
+            idx = low + i
+            ri[R_RETRY_UPDATED, idx] = 0
+            att = ri[R_ATT, idx]
+            if att > 0:
+                ri[R_SKIPPED, idx] = 0
+                temp = float((100 * ri[R_SUCC, idx]) // att)
+                rf[F_PROB, idx] = temp
+                if ri[R_SUCC_HIST, idx] == 0:
+                    rf[F_EWMA, idx] = temp
+                else:
+                    diff = temp - rf[F_EWMA, idx]
+                    incr = (100.0 - ewma) * diff / 100.0
+                    var = ewma * (rf[F_EWMSD, idx] ** 2 + diff * incr) / 100.0
+                    rf[F_EWMSD, idx] = np.sqrt(var)
+                    temp = (temp * (100.0 - ewma) + rf[F_EWMA, idx] * ewma) / 100.0
+                    rf[F_EWMA, idx] = temp
+                if temp < 10.0:
+                    rf[F_THR, idx] = 0.0
+                elif temp > 90.0:
+                    rf[F_THR, idx] = 90.0 / rf[F_PERFECT, idx]
+                else:
+                    rf[F_THR, idx] = temp / rf[F_PERFECT, idx]
+                ri[R_SUCC_HIST, idx] += ri[R_SUCC, idx]
+                ri[R_ATT_HIST, idx] += att
+            else:
+                ri[R_SKIPPED, idx] += 1
+            ri[R_SUCC, idx] = 0
+            ri[R_ATT, idx] = 0
+            if rf[F_THR, idx] != 0.0:
+                _set_best_tp(ri, rf, mi, gi, idx)
+                _set_best_prob(rf, mi, gi, idx)
+    mi[SAMPLE_COUNT] *= 8
+    for k in (mi[MAX_TP], mi[MAX_TP2], mi[MAX_PROB]):
+        if ri[R_RETRY_UPDATED, k] == 0:
+            _calc_retransmits(ri, rf, mi, mcfg, k)
+
+
+@njit(cache=True)
+def _set_next_sample_cols(mi, gi, n_cols):
+    n_groups = gi.shape[1]
+    sg = (mi[SAMPLE_GROUP] + 1) % n_groups
+    mi[SAMPLE_GROUP] = sg
+    gi[G_INDEX, sg] += 1
+    if gi[G_INDEX, sg] >= N_RATES:
+        gi[G_INDEX, sg] = 0
+        gi[G_COL, sg] += 1
+        if gi[G_COL, sg] >= n_cols:
+            gi[G_COL, sg] = 0
+
+
+@njit(cache=True)
+def _find_rate(ri, rf, mi, gi, sample_table):
+    """FindRate: the max-throughput rate, or a sample rate when the sampling budget allows."""
+    if mi[SAMPLE_PKTS] + mi[TOTAL_PKTS] == 0:
+        return mi[MAX_TP]
+    if mi[SAMPLE_WAIT] == 0 and mi[SAMPLE_TRIES] != 0:
+        g = mi[SAMPLE_GROUP]
+        idx = g * N_RATES + sample_table[gi[G_INDEX, g], gi[G_COL, g]]
+        _set_next_sample_cols(mi, gi, sample_table.shape[1])
+        if (idx != mi[MAX_TP] and idx != mi[MAX_TP2] and idx != mi[MAX_PROB]
+                and rf[F_EWMA, idx] <= 95.0):
+            g_tp = mi[MAX_TP] // N_RATES
+            dur = rf[F_PERFECT, idx]
+            if (dur < rf[F_PERFECT, mi[MAX_TP2]]
+                    or (gi[G_STREAMS, g] < gi[G_STREAMS, g_tp]
+                        and dur < rf[F_PERFECT, mi[MAX_PROB]])):
+                mi[IS_SAMPLING] = 1
+                mi[SAMPLE_RATE] = idx
+                mi[SAMPLE_TRIES] -= 1
+                return idx
+            mi[NUM_SAMPLES_SLOW] += 1
+            if ri[R_SKIPPED, idx] >= 20 and mi[NUM_SAMPLES_SLOW] <= 2:
+                mi[IS_SAMPLING] = 1
+                mi[SAMPLE_RATE] = idx
+                mi[SAMPLE_TRIES] -= 1
+                return idx
+    if mi[SAMPLE_WAIT] > 0:
+        mi[SAMPLE_WAIT] -= 1
+    return mi[MAX_TP]
+
+
+@njit(cache=True)
+def _chain_idx(mi):
+    """ns-3 indexes the sampling chain's second entry as (group of MaxTp, rate of MaxTp2)."""
+    return (mi[MAX_TP] // N_RATES) * N_RATES + mi[MAX_TP2] % N_RATES
+
+
+@njit(cache=True)
+def _count_retries(ri, mi):
+    if mi[IS_SAMPLING] == 0:
+        return ri[R_RETRY, mi[MAX_TP]] + ri[R_RETRY, mi[MAX_TP2]] + ri[R_RETRY, mi[MAX_PROB]]
+    return 1 + ri[R_RETRY, _chain_idx(mi)] + ri[R_RETRY, mi[MAX_PROB]]
+
+
+@njit(cache=True)
+def _update_rate(ri, mi):
+    """UpdateRate: one more long retry, next rate of the multi-rate retry chain."""
+    mi[LONG_RETRY] += 1
+    lr = mi[LONG_RETRY]
+    if mi[IS_SAMPLING] == 0:
+        r_tp = ri[R_RETRY, mi[MAX_TP]]
+        r_tp2 = ri[R_RETRY, mi[MAX_TP2]]
+        if lr < r_tp:
+            mi[TXRATE] = mi[MAX_TP]
+        elif lr < r_tp + r_tp2:
+            mi[TXRATE] = mi[MAX_TP2]
+        else:
+            mi[TXRATE] = mi[MAX_PROB]
+    else:
+        if lr < 1 + ri[R_RETRY, _chain_idx(mi)]:
+            mi[TXRATE] = mi[MAX_TP2]
+        else:
+            mi[TXRATE] = mi[MAX_PROB]
+
+
+@njit(cache=True)
+def _packet_counters(mi, n_ok, n_fail):
+    mi[TOTAL_PKTS] += n_ok + n_fail
+    if mi[IS_SAMPLING] != 0:
+        mi[SAMPLE_PKTS] += n_ok + n_fail
+    if mi[SAMPLE_WAIT] == 0 and mi[SAMPLE_TRIES] == 0 and mi[SAMPLE_COUNT] > 0:
+        mi[SAMPLE_WAIT] = 16 + 2 * mi[AVG_AMPDU_LEN]
+        mi[SAMPLE_TRIES] = 1
+        mi[SAMPLE_COUNT] -= 1
+
+
+@njit(cache=True)
+def _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+    """Common tail of the success reports: clear retries, update stats if due, pick a rate."""
+    mi[IS_SAMPLING] = 0
+    mi[LONG_RETRY] = 0
+    if now >= mf[0]:
+        _update_stats(ri, rf, mi, mf, gi, mcfg, now)
+    mi[TXRATE] = _find_rate(ri, rf, mi, gi, sample_table)
+
+
+@njit(cache=True)
+def _report_data_failed(ri, mi):
+    if mi[LONG_RETRY] < _count_retries(ri, mi):
+        ri[R_ATT, mi[TXRATE]] += 1
+        _update_rate(ri, mi)
+
+
+@njit(cache=True)
+def _report_data_ok(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+    ri[R_SUCC, mi[TXRATE]] += 1
+    ri[R_ATT, mi[TXRATE]] += 1
+    _packet_counters(mi, 1, 0)
+    _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+
+
+@njit(cache=True)
+def _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+    _packet_counters(mi, 0, 1)
+    _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+
+
+@njit(cache=True)
+def _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, n_ok, n_fail, now):
+    mi[AMPDU_PKT_COUNT] += 1
+    mi[AMPDU_LEN] += n_ok + n_fail
+    _packet_counters(mi, n_ok, n_fail)
+    ri[R_SUCC, mi[TXRATE]] += n_ok
+    ri[R_ATT, mi[TXRATE]] += n_ok + n_fail
+    if n_ok == 0 and mi[LONG_RETRY] < _count_retries(ri, mi):
+        _update_rate(ri, mi)
+    else:
+        _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+
+
+@njit(cache=True)
+def minstrel_init(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+    """RateInit: zero statistics, first sample position, first UpdateStats and FindRate."""
+    for idx in range(ri.shape[1]):
+        _calc_retransmits(ri, rf, mi, mcfg, idx)
+    _set_next_sample_cols(mi, gi, sample_table.shape[1])
+    _update_stats(ri, rf, mi, mf, gi, mcfg, now)
+    mi[TXRATE] = _find_rate(ri, rf, mi, gi, sample_table)
+
+
+# ------------------------------------------------------------------------------------------
+# The link: EDCA, A-MPDU, Block Ack, per-MPDU losses, offered load
+# ------------------------------------------------------------------------------------------
+@njit(cache=True)
+def run_link(
+    t_start, t_end, sample_dt, n_samples,
+    det, p_hdr_ok, p_mpdu_ok, p_ctrl_ok, ideal_rate,
+    ampdu_dur, single_dur, max_n, ctrl_idx, ba_dur, ack_dur, bar_dur,
+    mac_cfg, manager, constant_rate,
+    ri, rf, mi, mf, gi, mcfg, sample_table,
+    ms, ts, uniforms, out, hist,
+):
+    """Advance the link from its current time to ``t_end``; returns 1 when done, 0 for refill.
+
+    ``mac_cfg``: slot, sifs, aifs, ack timeout extra, payload bytes, arrival interval (s; 0 for
+    no traffic), queue capacity, cw_min, cw_max. ``out``: delivered bytes, delivered MPDUs,
+    transmitted MPDUs, exchanges. ``hist``: MPDUs transmitted per rate index.
+    """
+    slot = mac_cfg[0]
+    sifs = mac_cfg[1]
+    aifs = mac_cfg[2]
+    timeout_extra = mac_cfg[3]
+    payload = mac_cfg[4]
+    arrival_dt = mac_cfg[5]
+    queue_cap = int(mac_cfg[6])
+    cw_min = int(mac_cfg[7])
+    cw_max = int(mac_cfg[8])
+    n_u = uniforms.shape[0]
+    while True:
+        if n_u - ms[M_RNG_POS] < RNG_RESERVE:
+            return 0
+        access = ts[T_NEXT] + aifs + ms[M_BACKOFF] * slot
+        # Application packets that arrived by the time the backoff ends.
+        if arrival_dt > 0.0 and access >= ts[T_ARRIVAL]:
+            n_new = int((access - ts[T_ARRIVAL]) / arrival_dt) + 1
+            ts[T_ARRIVAL] += n_new * arrival_dt
+            ms[M_QUEUE] = min(queue_cap, ms[M_QUEUE] + n_new)
+        if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
+            if arrival_dt <= 0.0 or ts[T_ARRIVAL] >= t_end:
+                return 1
+            access = ts[T_ARRIVAL]
+            ts[T_ARRIVAL] += arrival_dt
+            ms[M_QUEUE] = 1
+        if access >= t_end:
+            return 1
+        s = int((access - t_start) / sample_dt)
+        if s < 0:
+            s = 0
+        elif s >= n_samples:
+            s = n_samples - 1
+        if manager == MGR_MINSTREL:
+            rate = mi[TXRATE]
+            aggregate = mi[IS_SAMPLING] == 0
+        elif manager == MGR_IDEAL:
+            rate = ideal_rate[s]
+            aggregate = True
+        else:
+            rate = constant_rate
+            aggregate = True
+        u = uniforms
+        pos = ms[M_RNG_POS]
+        c = ctrl_idx[rate]
+        out[3] += 1
+        if ms[M_BAR_PENDING] != 0:
+            # BlockAckReq after a missed BlockAck (QosTxop UseExplicitBarAfterMissedBlockAck).
+            ok = det[s] != 0 and u[pos] < p_ctrl_ok[s, c] and u[pos + 1] < p_ctrl_ok[s, c]
+            pos += 2
+            if ok:
+                end = access + bar_dur[rate] + sifs + ba_dur[rate]
+                ms[M_CW] = cw_min
+                ms[M_BAR_PENDING] = 0
+                ms[M_BAR_RETRIES] = 0
+            else:
+                end = access + bar_dur[rate] + sifs + slot + timeout_extra
+                ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
+                ms[M_BAR_RETRIES] += 1
+                if ms[M_BAR_RETRIES] >= 7:
+                    ms[M_BAR_PENDING] = 0
+                    ms[M_BAR_RETRIES] = 0
+        else:
+            if aggregate:
+                n = min(ms[M_QUEUE], max_n[rate])
+                dur = ampdu_dur[rate, n]
+            else:
+                n = 1
+                dur = single_dur[rate]
+            n_ok = 0
+            if det[s] != 0 and u[pos] < p_hdr_ok[s]:
+                p = p_mpdu_ok[s, rate]
+                for k in range(n):
+                    if u[pos + 1 + k] < p:
+                        n_ok += 1
+            pos += 1 + n
+            resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
+            pos += 1
+            hist[rate] += n
+            out[0] += n_ok * payload
+            out[1] += n_ok
+            out[2] += n
+            ms[M_QUEUE] -= n_ok
+            if resp_ok:
+                end = access + dur + sifs + (ba_dur[rate] if aggregate else ack_dur[rate])
+                ms[M_CW] = cw_min
+            else:
+                end = access + dur + sifs + slot + timeout_extra
+                ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
+                if aggregate:
+                    ms[M_BAR_PENDING] = 1
+                    ms[M_BAR_RETRIES] = 0
+            if manager == MGR_MINSTREL:
+                if aggregate:
+                    if resp_ok:
+                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table,
+                                      n_ok, n - n_ok, end)
+                    else:
+                        _report_data_failed(ri, mi)
+                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, 0, n, end)
+                        if not mi[LONG_RETRY] < _count_retries(ri, mi):
+                            # Minstrel refuses further retransmission: the MPDUs are dropped.
+                            ms[M_QUEUE] -= n - n_ok
+                            ms[M_BAR_PENDING] = 0
+                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                else:
+                    if resp_ok:
+                        _report_data_ok(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                    else:
+                        _report_data_failed(ri, mi)
+                        if not mi[LONG_RETRY] < _count_retries(ri, mi):
+                            ms[M_QUEUE] -= 1 - n_ok
+                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+        ts[T_NEXT] = end
+        ms[M_BACKOFF] = int(u[pos] * (ms[M_CW] + 1))
+        pos += 1
+        ms[M_RNG_POS] = pos

@@ -1,0 +1,494 @@
+"""One 802.11n link advanced through time: ``LinkParams``, ``Link`` and ``IntervalReport``.
+
+A :class:`Link` owns the transmitter's MAC and rate-control state (queue, contention window,
+Minstrel-HT statistics) and persists it between :meth:`Link.advance` calls, because what the
+rate adaptation has learnt so far is what makes the throughput of a moving link. Each call
+advances the link by ``len(distances_m) * sample_interval_s`` seconds with the transmitter-to-
+receiver distance sampled along the flown path, one value per ``sample_interval_s``.
+
+Model, per channel access (event-driven per TXOP, saturated or not):
+
+* EDCA best effort: AIFS = SIFS + AIFSN x slot, backoff uniform in [0, CW] slots, CW doubled
+  after a missed response up to CWmax, reset after a success; the medium is otherwise idle
+  (one link per channel, as the paper's independent channels).
+* The rate manager picks the rate; an A-MPDU takes as many MPDUs from the queue as fit in 64
+  (Block Ack window), 65535 bytes and the 5.484 ms HT PPDU limit. Minstrel-HT's sample frames
+  go alone, acknowledged by a normal Ack.
+* The PPDU is lost as a whole when the receiver's preamble detection rejects it (RSSI below
+  ``min_rssi_dbm`` or SNR below ``preamble_threshold_db``) or its PHY header fails; otherwise
+  each MPDU succeeds independently with the error model's probability for its size.
+* The receiver answers with a BlockAck (or Ack) at the highest basic rate not above the data
+  rate, which can itself be lost; a missed BlockAck is followed by a BlockAckReq exchange.
+  Failed MPDUs stay queued for retransmission (under a Block Ack agreement ns-3 does not count
+  MPDU retries); Minstrel-HT drops them when its retry chain is exhausted.
+* Application bytes are counted when the receiver gets an MPDU. The UDP source offers
+  ``offered_load_mbps`` in ``packet_bytes`` payloads at constant spacing into a drop-tail queue.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from . import defaults as d
+from . import phy, propagation
+
+RATE_MANAGERS = ("minstrel-ht", "ideal", "constant")
+ERROR_MODELS = phy.ERROR_MODELS
+
+_SNR_GRID_MIN_DB = -30.0
+_SNR_GRID_MAX_DB = 80.0
+_SNR_GRID_STEP_DB = 0.01
+_RNG_BLOCK = 16384
+_BA_TIMEOUT_RX_START_S = d.NON_HT_PREAMBLE_S  # PHY-RXSTART of the awaited response
+
+
+def _finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name}: must be finite, got {value}")
+    return v
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """Radio settings of one link (both ends alike); defaults are ns-3 3.44's.
+
+    Attributes:
+        tx_power_dbm: transmit power of both ends, dBm (ns-3 TxPowerStart/End 16.0206).
+        tx_gain_db, rx_gain_db: antenna gains, dB.
+        friis_frequency_hz: frequency at which the Friis loss is computed, Hz (ns-3's
+            FriisPropagationLossModel::Frequency, 5.15 GHz by default, independent of the channel).
+        channel_frequency_hz: the Wi-Fi channel's centre frequency, Hz (2412 MHz, channel 1);
+            it only documents the channel: loss uses ``friis_frequency_hz``.
+        bandwidth_hz: channel width, 20e6 or 40e6 Hz.
+        noise_figure_db: receiver noise figure, dB.
+        min_rssi_dbm: preamble-detection RSSI floor (ThresholdPreambleDetectionModel
+            MinimumRssi); ``None`` disables the preamble-detection model altogether.
+        preamble_threshold_db: preamble-detection SNR threshold, dB (used when
+            ``min_rssi_dbm`` is not ``None``).
+        short_guard_interval: allow the 400 ns guard interval (extra Minstrel groups).
+        spatial_streams: 1 (MCS 0-7) or 2 (also MCS 8-15).
+        slot_s, sifs_s: MAC slot and SIFS, s (ad-hoc 2.4 GHz: 20 us, 10 us).
+        aifsn, cw_min, cw_max: EDCA best-effort parameters.
+        max_ampdu_bytes: maximum A-MPDU size, bytes (65535; 0 disables aggregation).
+        queue_packets: MAC queue capacity, packets.
+        minstrel_update_interval_s: Minstrel-HT statistics interval, s.
+        minstrel_ewma_level: weight of the old value in the EWMA, percent.
+        minstrel_sample_columns: columns of Minstrel's sample table.
+    """
+
+    tx_power_dbm: float = d.TX_POWER_DBM
+    tx_gain_db: float = d.TX_GAIN_DB
+    rx_gain_db: float = d.RX_GAIN_DB
+    friis_frequency_hz: float = d.FRIIS_FREQUENCY_HZ
+    channel_frequency_hz: float = d.CHANNEL_FREQUENCY_HZ
+    bandwidth_hz: float = d.CHANNEL_WIDTH_HZ
+    noise_figure_db: float = d.RX_NOISE_FIGURE_DB
+    min_rssi_dbm: float | None = d.PREAMBLE_MIN_RSSI_DBM
+    preamble_threshold_db: float = d.PREAMBLE_DETECTION_THRESHOLD_DB
+    short_guard_interval: bool = False
+    spatial_streams: int = d.SPATIAL_STREAMS
+    slot_s: float = d.SLOT_S
+    sifs_s: float = d.SIFS_S
+    aifsn: int = d.BE_AIFSN
+    cw_min: int = d.BE_CW_MIN
+    cw_max: int = d.BE_CW_MAX
+    max_ampdu_bytes: int = d.MAX_AMPDU_BYTES
+    queue_packets: int = d.MAC_QUEUE_PACKETS
+    minstrel_update_interval_s: float = d.MINSTREL_UPDATE_INTERVAL_S
+    minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
+    minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
+
+    def __post_init__(self) -> None:
+        tx = _finite("tx_power_dbm", self.tx_power_dbm)
+        if not -100.0 <= tx <= 60.0:
+            raise ValueError(f"tx_power_dbm: must be within -100..60 dBm, got {tx}")
+        for name in ("tx_gain_db", "rx_gain_db"):
+            g = _finite(name, getattr(self, name))
+            if not -50.0 <= g <= 60.0:
+                raise ValueError(f"{name}: must be within -50..60 dB, got {g}")
+        for name in ("friis_frequency_hz", "channel_frequency_hz"):
+            f = _finite(name, getattr(self, name))
+            if not 1e6 <= f <= 1e12:
+                raise ValueError(f"{name}: must be within 1 MHz..1 THz, got {f}")
+        bw = _finite("bandwidth_hz", self.bandwidth_hz)
+        if bw not in (20e6, 40e6):
+            raise ValueError(f"bandwidth_hz: 802.11n supports 20e6 or 40e6 Hz, got {bw}")
+        nf = _finite("noise_figure_db", self.noise_figure_db)
+        if not 0.0 <= nf <= 50.0:
+            raise ValueError(f"noise_figure_db: must be within 0..50 dB, got {nf}")
+        if self.min_rssi_dbm is not None:
+            r = _finite("min_rssi_dbm", self.min_rssi_dbm)
+            if not -200.0 <= r <= 30.0:
+                raise ValueError(f"min_rssi_dbm: must be within -200..30 dBm or None, got {r}")
+        _finite("preamble_threshold_db", self.preamble_threshold_db)
+        if not isinstance(self.short_guard_interval, bool):
+            raise TypeError("short_guard_interval: expected a bool")
+        if self.spatial_streams not in (1, 2) or isinstance(self.spatial_streams, bool):
+            raise ValueError(f"spatial_streams: must be 1 or 2, got {self.spatial_streams}")
+        for name in ("slot_s", "sifs_s", "minstrel_update_interval_s"):
+            v = _finite(name, getattr(self, name))
+            if not 0.0 < v < 10.0:
+                raise ValueError(f"{name}: must be positive (seconds), got {v}")
+        for name, lo, hi in (("aifsn", 1, 15), ("cw_min", 1, 32767), ("cw_max", 1, 32767),
+                             ("max_ampdu_bytes", 0, 1048575), ("queue_packets", 1, 10**7),
+                             ("minstrel_ewma_level", 0, 100), ("minstrel_sample_columns", 1, 64)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise TypeError(f"{name}: expected an integer, got {type(v).__name__}")
+            if not lo <= v <= hi:
+                raise ValueError(f"{name}: must be within {lo}..{hi}, got {v}")
+        if self.cw_max < self.cw_min:
+            raise ValueError(f"cw_max: must be >= cw_min ({self.cw_min}), got {self.cw_max}")
+
+    def replace(self, **changes: object) -> LinkParams:
+        """A copy with ``changes`` applied (validated)."""
+        known = {f.name for f in fields(self)}
+        for key in changes:
+            if key not in known:
+                raise ValueError(f"{key}: not a LinkParams field")
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values.update(changes)
+        return LinkParams(**values)  # type: ignore[arg-type]
+
+    def snr_db(self, distance_m: ArrayLike) -> NDArray[np.float64]:
+        """SNR in dB at ``distance_m`` under these settings."""
+        return propagation.snr_db(distance_m, self.tx_power_dbm, self.tx_gain_db,
+                                  self.rx_gain_db, self.friis_frequency_hz, self.bandwidth_hz,
+                                  self.noise_figure_db)
+
+    def rx_power_dbm(self, distance_m: ArrayLike) -> NDArray[np.float64]:
+        """Received power in dBm at ``distance_m``."""
+        return propagation.rx_power_dbm(distance_m, self.tx_power_dbm, self.tx_gain_db,
+                                        self.rx_gain_db, self.friis_frequency_hz)
+
+
+@dataclass(frozen=True)
+class IntervalReport:
+    """What a link delivered over one :meth:`Link.advance` call.
+
+    Attributes:
+        duration_s: simulated time covered, s.
+        delivered_bytes: application (UDP payload) bytes received.
+        throughput_mbps: ``delivered_bytes * 8 / duration_s / 1e6``.
+        mean_snr_db: mean SNR over the distance samples, dB.
+        mcs_histogram: MPDUs transmitted per HT MCS index (0..8 x streams - 1).
+        mpdus_sent, mpdus_delivered: MPDU transmissions and successful receptions.
+        exchanges: channel accesses (A-MPDU, single MPDU or BlockAckReq exchanges).
+        mean_distance_m: mean of the distance samples, m.
+    """
+
+    duration_s: float
+    delivered_bytes: int
+    throughput_mbps: float
+    mean_snr_db: float
+    mcs_histogram: tuple[int, ...]
+    mpdus_sent: int = 0
+    mpdus_delivered: int = 0
+    exchanges: int = 0
+    mean_distance_m: float = 0.0
+    extra: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def dominant_mcs(self) -> int | None:
+        """The MCS that carried the most MPDUs, or ``None`` if nothing was sent."""
+        if sum(self.mcs_histogram) == 0:
+            return None
+        return int(np.argmax(self.mcs_histogram))
+
+
+@dataclass(frozen=True)
+class _Rate:
+    mcs: phy.HtMcs
+    group: int
+    width_hz: float
+
+
+def _rates(params: LinkParams) -> tuple[list[_Rate], list[int]]:
+    """Minstrel-HT's groups in ns-3 group-id order (width, guard interval, streams)."""
+    widths = [20e6] + ([40e6] if params.bandwidth_hz == 40e6 else [])
+    gis = [False] + ([True] if params.short_guard_interval else [])
+    rates: list[_Rate] = []
+    streams_of_group: list[int] = []
+    g = 0
+    for width in widths:
+        for sgi in gis:
+            for nss in range(1, params.spatial_streams + 1):
+                for i in range(8):
+                    rates.append(_Rate(phy.ht_mcs((nss - 1) * 8 + i, width, sgi), g, width))
+                streams_of_group.append(nss)
+                g += 1
+    return rates, streams_of_group
+
+
+@lru_cache(maxsize=32)
+def _grids(error_model: str, params_key: tuple, mpdu_bytes: int
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Success probabilities on a 0.01 dB SNR grid: PHY header, data MPDU per rate, BlockAck."""
+    bandwidth_hz, sgi, nss = params_key
+    params = LinkParams(bandwidth_hz=bandwidth_hz, short_guard_interval=sgi,
+                        spatial_streams=nss)
+    rates, _ = _rates(params)
+    n = int(round((_SNR_GRID_MAX_DB - _SNR_GRID_MIN_DB) / _SNR_GRID_STEP_DB)) + 1
+    grid = _SNR_GRID_MIN_DB + _SNR_GRID_STEP_DB * np.arange(n)
+    hdr = 1.0 - phy.per_ht_header(error_model, grid)
+    mpdu = np.empty((n, len(rates)))
+    for r, rate in enumerate(rates):
+        mpdu[:, r] = 1.0 - phy.per_mpdu(error_model, grid, rate.mcs, mpdu_bytes, rate.width_hz)
+    ctrl = np.empty((n, len(d.BASIC_OFDM_RATES_BPS)))
+    for k, rate_bps in enumerate(d.BASIC_OFDM_RATES_BPS):
+        ctrl[:, k] = 1.0 - phy.per_non_ht(error_model, grid, rate_bps, d.BLOCK_ACK_BYTES)
+    return hdr, mpdu, ctrl
+
+
+class Link:
+    """An 802.11n link with EDCA, A-MPDU/Block Ack and a rate manager, advanced in time.
+
+    Args:
+        params: radio settings (:class:`LinkParams`).
+        rate_manager: ``"minstrel-ht"``, ``"ideal"`` (best MCS for the current SNR) or
+            ``"constant"`` (``constant_mcs``).
+        error_model: ``"table"`` (ns-3's TableBasedErrorRateModel) or ``"yans"``.
+        seed: seed of the link's ``numpy.random.Generator`` (or a Generator).
+        offered_load_mbps: UDP payload rate offered to the MAC, Mbit/s (0 for none).
+        packet_bytes: UDP payload per packet, bytes.
+        constant_mcs: the MCS of the ``constant`` manager.
+    """
+
+    def __init__(
+        self,
+        params: LinkParams | None = None,
+        rate_manager: str = "minstrel-ht",
+        error_model: str = "table",
+        seed: int | np.random.Generator | None = 0,
+        offered_load_mbps: float = d.OFFERED_LOAD_MBPS,
+        packet_bytes: int = d.PACKET_BYTES,
+        constant_mcs: int = 7,
+    ) -> None:
+        if params is None:
+            params = LinkParams()
+        if not isinstance(params, LinkParams):
+            raise TypeError(f"params: expected LinkParams, got {type(params).__name__}")
+        if rate_manager not in RATE_MANAGERS:
+            raise ValueError(f"rate_manager: unknown rate manager {rate_manager!r}; choose from "
+                             f"{', '.join(RATE_MANAGERS)}")
+        if error_model not in ERROR_MODELS:
+            raise ValueError(f"error_model: unknown error model {error_model!r}; choose from "
+                             f"{', '.join(ERROR_MODELS)}")
+        load = _finite("offered_load_mbps", offered_load_mbps)
+        if not 0.0 <= load <= 10_000.0:
+            raise ValueError(f"offered_load_mbps: must be within 0..10000, got {load}")
+        if isinstance(packet_bytes, bool) or not isinstance(packet_bytes, (int, np.integer)):
+            raise TypeError("packet_bytes: expected an integer")
+        if not 1 <= packet_bytes <= 2200:
+            raise ValueError(f"packet_bytes: must be within 1..2200 bytes, got {packet_bytes}")
+        if isinstance(constant_mcs, bool) or not isinstance(constant_mcs, (int, np.integer)):
+            raise TypeError("constant_mcs: expected an integer")
+        if not 0 <= constant_mcs < 8 * params.spatial_streams:
+            raise ValueError(f"constant_mcs: must be within 0..{8 * params.spatial_streams - 1},"
+                             f" got {constant_mcs}")
+        self.params = params
+        self.rate_manager = rate_manager
+        self.error_model = error_model
+        self.offered_load_mbps = load
+        self.packet_bytes = int(packet_bytes)
+        self.constant_mcs = int(constant_mcs)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self._setup()
+
+    # ---- construction --------------------------------------------------------------------
+    def _setup(self) -> None:
+        p = self.params
+        rates, group_streams = _rates(p)
+        self._rate_list = rates
+        n_r = len(rates)
+        mpdu = (self.packet_bytes + d.UDP_HEADER_BYTES + d.IPV4_HEADER_BYTES + d.LLC_SNAP_BYTES
+                + d.MAC_HEADER_QOS_BYTES + d.FCS_BYTES)
+        sub = mpdu + d.AMPDU_DELIMITER_BYTES
+        sub_padded = (sub + 3) // 4 * 4
+        self.mpdu_bytes = mpdu
+        max_window = d.BLOCK_ACK_WINDOW_MPDUS
+        ampdu_dur = np.zeros((n_r, max_window + 1))
+        max_n = np.ones(n_r, dtype=np.int64)
+        single = np.zeros(n_r)
+        ctrl_idx = np.zeros(n_r, dtype=np.int64)
+        ba = np.zeros(n_r)
+        ack = np.zeros(n_r)
+        bar = np.zeros(n_r)
+        perfect = np.zeros(n_r)
+        middle = np.zeros(n_r)
+        for r, rate in enumerate(rates):
+            m = rate.mcs
+            single[r] = phy.ht_ppdu_duration_s(mpdu, m)
+            best = 1
+            for n in range(1, max_window + 1):
+                size = (n - 1) * sub_padded + sub
+                dur = phy.ht_ppdu_duration_s(size, m)
+                ampdu_dur[r, n] = dur
+                if (p.max_ampdu_bytes > 0 and size <= p.max_ampdu_bytes
+                        and dur <= d.HT_PPDU_MAX_DURATION_S):
+                    best = n
+            max_n[r] = best
+            c_rate = phy.control_rate_bps(m.data_rate_bps)
+            ctrl_idx[r] = d.BASIC_OFDM_RATES_BPS.index(c_rate)
+            ba[r] = phy.non_ht_duration_s(d.BLOCK_ACK_BYTES, c_rate)
+            ack[r] = phy.non_ht_duration_s(d.ACK_BYTES, c_rate)
+            bar[r] = phy.non_ht_duration_s(d.BLOCK_ACK_REQ_BYTES, c_rate)
+            perfect[r] = phy.minstrel_first_mpdu_time_s(m, d.MINSTREL_PACKET_LENGTH_BYTES)
+            middle[r] = phy.minstrel_middle_mpdu_time_s(m, d.MINSTREL_PACKET_LENGTH_BYTES)
+        self._ampdu_dur = ampdu_dur
+        self._max_n = max_n
+        self._single = single
+        self._ctrl_idx = ctrl_idx
+        self._ba = ba
+        self._ack = ack
+        self._bar = bar
+        self._data_rate = np.array([r.mcs.data_rate_bps for r in rates])
+        self._mcs_of_rate = np.array([r.mcs.index for r in rates], dtype=np.int64)
+        self._hdr_grid, self._mpdu_grid, self._ctrl_grid = _grids(
+            self.error_model, (p.bandwidth_hz, p.short_guard_interval, p.spatial_streams), mpdu)
+        aifs = p.sifs_s + p.aifsn * p.slot_s
+        self._mac_cfg = np.array([
+            p.slot_s, p.sifs_s, aifs, _BA_TIMEOUT_RX_START_S, float(self.packet_bytes),
+            (self.packet_bytes * 8 / (self.offered_load_mbps * 1e6)
+             if self.offered_load_mbps > 0 else 0.0),
+            float(p.queue_packets), float(p.cw_min), float(p.cw_max)])
+        # Expected exchange time per rate at full aggregation (for the ideal manager).
+        nmax = max_n
+        self._ideal_den = (ampdu_dur[np.arange(n_r), nmax] + aifs + p.cw_min / 2 * p.slot_s
+                           + p.sifs_s + ba)
+        self._ideal_num = nmax * self.packet_bytes * 8.0
+        # MAC state.
+        self._ms = np.zeros(_core.N_MS, dtype=np.int64)
+        self._ms[_core.M_CW] = p.cw_min
+        self._ts = np.zeros(_core.N_TS)
+        self._ms[_core.M_BACKOFF] = int(self._rng.integers(0, p.cw_min, endpoint=True))
+        self._uniforms = self._rng.random(_RNG_BLOCK)
+        # Minstrel-HT state.
+        n_g = len(group_streams)
+        self._ri = np.zeros((_core.N_RI, n_r), dtype=np.int64)
+        self._rf = np.zeros((_core.N_RF, n_r))
+        self._rf[_core.F_PERFECT] = perfect
+        self._rf[_core.F_MIDDLE] = middle
+        self._mi = np.zeros(_core.N_MI, dtype=np.int64)
+        self._mi[_core.SAMPLE_COUNT] = 16
+        self._mi[_core.SAMPLE_TRIES] = 4
+        self._mi[_core.AVG_AMPDU_LEN] = 1
+        self._mf = np.zeros(1)
+        self._gi = np.zeros((_core.N_GI, n_g), dtype=np.int64)
+        self._gi[_core.G_STREAMS] = group_streams
+        self._mcfg = np.array([p.minstrel_update_interval_s, float(p.minstrel_ewma_level),
+                               p.slot_s, p.sifs_s + 68e-6])  # WifiPhy::GetBlockAckTxTime 68 us
+        self._sample_table = self._init_sample_table(p.minstrel_sample_columns)
+        _core.minstrel_init(self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg,
+                            self._sample_table, 0.0)
+        self._constant_rate = int(np.flatnonzero(self._mcs_of_rate == self.constant_mcs)[0])
+        self._manager_kind = {"minstrel-ht": _core.MGR_MINSTREL, "ideal": _core.MGR_IDEAL,
+                              "constant": _core.MGR_CONSTANT}[self.rate_manager]
+        self._clock_s = 0.0
+
+    def _init_sample_table(self, n_cols: int) -> NDArray[np.int64]:
+        """InitSampleTable: a random permutation of the 8 rate ids per column (ns-3's scheme)."""
+        n = _core.N_RATES
+        table = np.zeros((n, n_cols), dtype=np.int64)
+        for col in range(n_cols):
+            for i in range(n):
+                new = (i + int(self._rng.integers(0, n, endpoint=True))) % n
+                while table[new, col] != 0:
+                    new = (new + 1) % n
+                table[new, col] = i
+        return table
+
+    # ---- public API ----------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        """Simulated time advanced so far, s."""
+        return self._clock_s
+
+    @property
+    def current_mcs(self) -> int:
+        """The MCS the rate manager would use for the next data frame."""
+        if self._manager_kind == _core.MGR_MINSTREL:
+            return int(self._mcs_of_rate[self._mi[_core.TXRATE]])
+        if self._manager_kind == _core.MGR_CONSTANT:
+            return self.constant_mcs
+        return -1
+
+    def snr_db(self, distance_m: float | ArrayLike) -> NDArray[np.float64] | float:
+        """SNR in dB at ``distance_m`` under this link's settings (no state involved)."""
+        out = self.params.snr_db(distance_m)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def advance(self, distances_m: ArrayLike, sample_interval_s: float) -> IntervalReport:
+        """Advance by ``len(distances_m) * sample_interval_s`` seconds along these distances.
+
+        Args:
+            distances_m: transmitter-receiver distance per sample, m (>= 0, finite).
+            sample_interval_s: time each sample covers, s (> 0).
+        """
+        dist = np.atleast_1d(np.asarray(distances_m, dtype=np.float64))
+        if dist.ndim != 1 or dist.size == 0:
+            raise ValueError("distances_m: expected a non-empty 1-D sequence of distances")
+        if not np.all(np.isfinite(dist)):
+            raise ValueError("distances_m: distances must be finite (no NaN or inf)")
+        if np.any(dist < 0):
+            raise ValueError("distances_m: distances must be >= 0")
+        dt = _finite("sample_interval_s", sample_interval_s)
+        if dt <= 0:
+            raise ValueError(f"sample_interval_s: must be positive, got {sample_interval_s}")
+        p = self.params
+        snr = self.params.snr_db(dist)
+        det = np.ones(dist.size, dtype=np.uint8)
+        if p.min_rssi_dbm is not None:
+            rssi = self.params.rx_power_dbm(dist)
+            det = ((rssi >= p.min_rssi_dbm) & (snr >= p.preamble_threshold_db)).astype(np.uint8)
+        gidx = np.floor(snr * 100.0 + 0.5) - round(_SNR_GRID_MIN_DB * 100)
+        gidx = np.clip(gidx, 0, self._hdr_grid.shape[0] - 1).astype(np.int64)
+        p_hdr = self._hdr_grid[gidx]
+        p_mpdu = np.ascontiguousarray(self._mpdu_grid[gidx])
+        p_ctrl = np.ascontiguousarray(self._ctrl_grid[gidx])
+        if self._manager_kind == _core.MGR_IDEAL:
+            expect = p_mpdu * self._ideal_num / self._ideal_den
+            ideal = np.argmax(expect, axis=1).astype(np.int64)
+        else:
+            ideal = np.zeros(dist.size, dtype=np.int64)
+        t0 = self._clock_s
+        t1 = t0 + dist.size * dt
+        out = np.zeros(4)
+        hist = np.zeros(len(self._rate_list), dtype=np.int64)
+        while True:
+            done = _core.run_link(
+                t0, t1, dt, dist.size, det, p_hdr, p_mpdu, p_ctrl, ideal,
+                self._ampdu_dur, self._single, self._max_n, self._ctrl_idx, self._ba,
+                self._ack, self._bar, self._mac_cfg, self._manager_kind, self._constant_rate,
+                self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg,
+                self._sample_table, self._ms, self._ts, self._uniforms, out, hist)
+            if done:
+                break
+            self._uniforms = self._rng.random(_RNG_BLOCK)
+            self._ms[_core.M_RNG_POS] = 0
+        self._clock_s = t1
+        n_mcs = 8 * p.spatial_streams
+        mcs_hist = np.zeros(n_mcs, dtype=np.int64)
+        np.add.at(mcs_hist, self._mcs_of_rate, hist)
+        duration = t1 - t0
+        delivered = int(out[0])
+        return IntervalReport(
+            duration_s=duration,
+            delivered_bytes=delivered,
+            throughput_mbps=delivered * 8.0 / duration / 1e6,
+            mean_snr_db=float(np.mean(snr)),
+            mcs_histogram=tuple(int(x) for x in mcs_hist),
+            mpdus_sent=int(out[2]),
+            mpdus_delivered=int(out[1]),
+            exchanges=int(out[3]),
+            mean_distance_m=float(np.mean(dist)),
+        )
