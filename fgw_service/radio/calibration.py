@@ -1,0 +1,240 @@
+"""Compare the link model with the ns-3 reference CSVs under ``tests/data/ns3/``.
+
+Reads each reference file's ``#`` header for the settings ns-3 ran with (transmit power, Friis
+frequency, preamble detection, rate manager, error model), runs the same link in the model and
+reports the agreement against issue 3's targets:
+
+* static curves: at every distance from 25 m to the edge of coverage, the model's mean
+  throughput within max(10 %, 1.5 Mbit/s) of ns-3's;
+* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's.
+
+``python -m fgw_service.radio.calibration [DIR]`` prints the agreement table (Markdown) that
+``docs/radio.md`` carries.
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .link import LinkParams
+from .sweep import curve, step, time_to_fraction
+
+#: Agreement targets of issue 3, item 7.
+REL_TOL = 0.10
+ABS_TOL_MBPS = 1.5
+STEP_TIME_FACTOR = 1.5
+
+_MANAGERS = {"minstrel-ht": "minstrel-ht", "minstrel": "minstrel-ht", "ideal": "ideal",
+             "constant": "constant"}
+
+
+@dataclass(frozen=True)
+class Reference:
+    """One ns-3 reference file: its settings and its rows."""
+
+    path: Path
+    kind: str  # "curve" or "step"
+    params: LinkParams
+    rate_manager: str
+    error_model: str
+    header: str
+    rows: list[dict[str, float]]
+    command: str
+
+
+def _header_value(header: str, key: str) -> str | None:
+    m = re.search(rf"{re.escape(key)}=([^\s,()]+)", header)
+    return m.group(1) if m else None
+
+
+def read_reference(path: Path) -> Reference:
+    """Parse one reference CSV (curve or step) written by tools/ns3/ns3_reference.cc."""
+    text = path.read_text()
+    head = [ln[1:].strip() for ln in text.splitlines() if ln.startswith("#")]
+    header = "\n".join(head)
+    mode = _header_value(header, "mode") or ""
+    kind = "step" if mode.startswith("step") else "curve" if mode.startswith("curve") else mode
+    tx = float(_header_value(header, "tx_power_dbm") or 16.0206)
+    friis = float(_header_value(header, "friis_frequency_hz") or 5.15e9)
+    pd = re.search(r"preamble_detection=(\S+)", header)
+    if pd and pd.group(1) == "disabled":
+        min_rssi: float | None = None
+    else:
+        min_rssi = float(_header_value(header, "MinimumRssi") or -82.0)
+    mgr = _MANAGERS.get((_header_value(header, "rate_manager") or "minstrel-ht").lower(),
+                        "minstrel-ht")
+    em = "yans" if "YansErrorRateModel" in header else "table"
+    body = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    reader = csv.DictReader(body)
+    rows = []
+    for r in reader:
+        row = {}
+        for k, v in r.items():
+            try:
+                row[k] = float(v)
+            except (TypeError, ValueError):
+                continue
+        rows.append(row)
+    cmd = next((h[len("command: "):] for h in head if h.startswith("command: ")), "")
+    return Reference(path, kind, LinkParams(tx_power_dbm=tx, friis_frequency_hz=friis,
+                                            min_rssi_dbm=min_rssi),
+                     mgr, em, header, rows, cmd)
+
+
+def find_references(directory: Path) -> list[Reference]:
+    """Every curve and step reference in ``directory`` (sorted by name)."""
+    refs = []
+    for p in sorted(directory.glob("*.csv")):
+        try:
+            ref = read_reference(p)
+        except (ValueError, KeyError):
+            continue
+        if ref.kind in ("curve", "step") and ref.rows:
+            refs.append(ref)
+    return refs
+
+
+def tolerance_mbps(ns3_mbps: float) -> float:
+    """The allowed deviation at an ns-3 throughput: max(10 %, 1.5 Mbit/s)."""
+    return max(REL_TOL * ns3_mbps, ABS_TOL_MBPS)
+
+
+@dataclass(frozen=True)
+class CurveAgreement:
+    """Model vs ns-3 over one static curve."""
+
+    name: str
+    distances_m: list[float]
+    ns3_mbps: list[float]
+    model_mbps: list[float]
+
+    @property
+    def errors_mbps(self) -> list[float]:
+        """Model minus ns-3 per distance."""
+        return [m - n for m, n in zip(self.model_mbps, self.ns3_mbps, strict=True)]
+
+    @property
+    def failures(self) -> list[float]:
+        """Distances where the model is outside the tolerance."""
+        return [dd for dd, m, n in zip(self.distances_m, self.model_mbps, self.ns3_mbps,
+                                       strict=True) if abs(m - n) > tolerance_mbps(n) + 1e-9]
+
+    @property
+    def max_abs_error_mbps(self) -> float:
+        """Largest |model - ns-3|."""
+        return max(abs(e) for e in self.errors_mbps)
+
+
+def compare_curve(ref: Reference, seconds: int = 10, warmup_s: int = 2, seed: int = 1,
+                  max_distance_m: float | None = None) -> CurveAgreement:
+    """Run the model over the reference's distances (up to the edge of coverage + one step)."""
+    dist = [r["distance_m"] for r in ref.rows]
+    ns3 = [r["mean_mbps"] for r in ref.rows]
+    # Up to the edge of coverage: the last distance where ns-3 carries traffic, plus one more.
+    alive = [i for i, v in enumerate(ns3) if v > 0.0]
+    last = min(len(dist) - 1, (alive[-1] + 1) if alive else 0)
+    keep = [i for i in range(last + 1) if max_distance_m is None or dist[i] <= max_distance_m]
+    dist = [dist[i] for i in keep]
+    ns3 = [ns3[i] for i in keep]
+    pts = curve(ref.params, dist, seconds=seconds, warmup_s=warmup_s,
+                rate_manager=ref.rate_manager, error_model=ref.error_model, seed=seed)
+    return CurveAgreement(ref.path.stem, dist, ns3, [p.mean_mbps for p in pts])
+
+
+def _step_args(ref: Reference) -> dict[str, float]:
+    out = {}
+    for key, name in (("fromM", "from_m"), ("toM", "to_m"), ("atS", "at_s"),
+                      ("seconds", "seconds"), ("binS", "bin_s"), ("runs", "runs")):
+        m = re.search(rf"--{key}=([-\d.e]+)", ref.command)
+        if m:
+            out[name] = float(m.group(1))
+    return out
+
+
+@dataclass(frozen=True)
+class StepAgreement:
+    """Model vs ns-3 time to 90 % of the new level after a step."""
+
+    name: str
+    ns3_time_s: float
+    model_time_s: float
+    ns3_level_mbps: float
+    model_level_mbps: float
+
+    @property
+    def ratio(self) -> float:
+        """Model time over ns-3 time (both floored at one bin)."""
+        return self.model_time_s / self.ns3_time_s
+
+    @property
+    def ok(self) -> bool:
+        """Within the factor of 1.5 either way."""
+        r = self.ratio
+        return 1.0 / STEP_TIME_FACTOR <= r <= STEP_TIME_FACTOR
+
+
+def compare_step(ref: Reference, runs: int = 5, seed: int = 1) -> StepAgreement:
+    """Run the reference's step in the model (``runs`` seeds averaged, as ns-3's runs)."""
+    a = _step_args(ref)
+    bin_s = a.get("bin_s", 0.1)
+    rows_ns3 = [(r["t_start_s"], r["mbps"]) for r in ref.rows]
+    acc = None
+    for k in range(runs):
+        rows = step(ref.params, a["from_m"], a["to_m"], a["at_s"], a["seconds"], bin_s,
+                    rate_manager=ref.rate_manager, error_model=ref.error_model, seed=seed + k)
+        vals = np.array([v for _, v in rows])
+        acc = vals if acc is None else acc + vals
+    assert acc is not None
+    mean_rows = [(t, float(v)) for (t, _), v in zip(rows, acc / runs, strict=True)]
+    t_ns3 = max(time_to_fraction(rows_ns3, a["at_s"]), bin_s)
+    t_model = max(time_to_fraction(mean_rows, a["at_s"]), bin_s)
+    lvl_ns3 = float(np.mean([v for t, v in rows_ns3 if t >= rows_ns3[-1][0] - 5 + 1e-9]))
+    lvl_mod = float(np.mean([v for t, v in mean_rows if t >= mean_rows[-1][0] - 5 + 1e-9]))
+    return StepAgreement(ref.path.stem, t_ns3, t_model, lvl_ns3, lvl_mod)
+
+
+def markdown_table(directory: Path) -> str:
+    """The agreement table for every reference in ``directory``, as Markdown."""
+    lines = ["| reference | settings | distances | max abs error (Mbit/s) | within target |",
+             "| --- | --- | --- | --- | --- |"]
+    step_lines = ["| reference | ns-3 t90 (s) | model t90 (s) | ratio | ns-3 level | "
+                  "model level | within x1.5 |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for ref in find_references(directory):
+        p = ref.params
+        rssi = "off" if p.min_rssi_dbm is None else f"{p.min_rssi_dbm:g} dBm"
+        settings = (f"{p.tx_power_dbm:g} dBm, Friis {p.friis_frequency_hz / 1e9:g} GHz, "
+                    f"RSSI {rssi}, {ref.rate_manager}, {ref.error_model}")
+        if ref.kind == "curve":
+            ag = compare_curve(ref)
+            n_ok = len(ag.distances_m) - len(ag.failures)
+            lines.append(f"| {ag.name} | {settings} | {ag.distances_m[0]:g}-"
+                         f"{ag.distances_m[-1]:g} m | {ag.max_abs_error_mbps:.2f} | "
+                         f"{n_ok}/{len(ag.distances_m)} |")
+        else:
+            st = compare_step(ref)
+            step_lines.append(f"| {st.name} | {st.ns3_time_s:.1f} | {st.model_time_s:.1f} | "
+                              f"{st.ratio:.2f} | {st.ns3_level_mbps:.1f} | "
+                              f"{st.model_level_mbps:.1f} | {'yes' if st.ok else 'no'} |")
+    out = "\n".join(lines)
+    if len(step_lines) > 2:
+        out += "\n\n" + "\n".join(step_lines)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the agreement table for a reference directory (default tests/data/ns3)."""
+    args = sys.argv[1:] if argv is None else argv
+    directory = Path(args[0]) if args else Path("tests/data/ns3")
+    print(markdown_table(directory))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
