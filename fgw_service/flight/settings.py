@@ -89,6 +89,7 @@ class ControllerGains:
             speed is ``path_pos_p * distance`` close in and ``sqrt(2 a d)`` further out.
         leash_m: the planned path may lead the vehicle by at most this much (a leash, as
             ArduPilot's position controller keeps), so that it cannot run away in wind.
+        leash_z_m: the same, vertically.
     """
 
     pos_xy_p: float = 1.0
@@ -101,6 +102,7 @@ class ControllerGains:
     vel_z_imax_mps2: float = 3.0
     path_pos_p: float = 2.0
     leash_m: float = 10.0
+    leash_z_m: float = 2.0
 
     def __post_init__(self) -> None:
         _check_positive(self, tuple(f.name for f in fields(self)))

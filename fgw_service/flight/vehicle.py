@@ -39,6 +39,7 @@ _GROUND_CG_HEIGHT_M = 0.15
 _TOUCHDOWN_AGL_M = 0.25
 _TOUCHDOWN_HOLD_S = 0.5
 _TAKEOFF_DONE_M = 0.5
+_TAKEOFF_LEASH_M = 0.5
 
 
 class CommandRefused(RuntimeError):
@@ -235,6 +236,7 @@ class Multirotor:
         self._dt_sim = 1.0 / sim_rate_hz
         self._dt_ctrl = self._dt_sim * self._steps_per_control
         self._bounds = _Bounds(self.venue, out_of_venue)
+        self._path_accel_cap = 0.8 * 9.80665 * math.tan(math.radians(self.limits.max_tilt_deg))
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -292,8 +294,8 @@ class Multirotor:
         for prop in ("ic/vn-fps", "ic/ve-fps", "ic/vd-fps", "ic/p-rad_sec", "ic/q-rad_sec",
                      "ic/r-rad_sec"):
             fdm[prop] = 0.0
+        fdm["atmosphere/turb-type"] = 0
         fdm.reset_to_initial_conditions(0)
-        self._apply_wind()
         self._gravity_mps2 = fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
 
         # Controller state: path reference (position, velocity) and integrators.
@@ -330,7 +332,9 @@ class Multirotor:
             # Let the skids settle on their springs.
             for _ in range(int(1.0 * self.sim_rate_hz)):
                 self._run()
-        self._last_pos = self._read_position()
+        # Wind and turbulence only now: JSBSim's turbulence filters turn to NaN when stepped
+        # with integration suspended (a zero time step).
+        self._apply_wind()
 
     def _apply_wind(self) -> None:
         fdm = self._fdm
@@ -584,7 +588,9 @@ class Multirotor:
         agl = fdm["position/h-agl-ft"] * M_PER_FT
 
         # --- horizontal path: square-root shaper with speed and acceleration limits ---------
-        a_max = lim.max_accel_mps2
+        # (never planned harder than 80 % of what the tilt limit can deliver, or the vehicle
+        # falls behind its path and then overspeeds to catch up)
+        a_max = min(lim.max_accel_mps2, self._path_accel_cap)
         if mode == "velocity":
             ex = ey = 0.0
         else:
@@ -642,18 +648,38 @@ class Multirotor:
         if lead > g.leash_m:
             f = g.leash_m / lead
             pr[0], pr[1], pr[2] = x + lx * f, y + ly * f, z + lz * f
-        # the venue bounds the path (velocity mode can push at its edge)
-        if self.venue is not None and mode != "landing":
+        # vertically the leash is short (thrust, not tilt, closes it), and during a take-off
+        # the path waits for the vehicle to leave the ground
+        zl = _TAKEOFF_LEASH_M if mode == "takeoff" else g.leash_z_m
+        if pr[2] - z > zl:
+            pr[2] = z + zl
+            vr[2] = min(vr[2], max(vz, 0.0))
+        elif z - pr[2] > zl:
+            pr[2] = z - zl
+        # the venue bounds the path (velocity mode can push at its edge); its altitude floor
+        # applies to setpoints, not to take-off and landing
+        if self.venue is not None:
             cx, cy, cz = self.venue.clamp(pr[0], pr[1], pr[2])
+            if mode in ("takeoff", "landing"):
+                cz = min(pr[2], self.venue.max_altitude_m)
             for i, c in ((0, cx), (1, cy), (2, cz)):
                 if c != pr[i]:
                     pr[i] = c
                     vr[i] = 0.0
 
         # --- tracking: position P -> velocity PI -> acceleration ---------------------------
-        evx = vr[0] + g.pos_xy_p * (pr[0] - x) - vx
-        evy = vr[1] + g.pos_xy_p * (pr[1] - y) - vy
-        evz = vr[2] + g.pos_z_p * (pr[2] - z) - vz
+        # (the velocity demand itself respects the speed, climb and descent limits)
+        vcx = vr[0] + g.pos_xy_p * (pr[0] - x)
+        vcy = vr[1] + g.pos_xy_p * (pr[1] - y)
+        vc = math.hypot(vcx, vcy)
+        if vc > lim.max_speed_mps:
+            vcx *= lim.max_speed_mps / vc
+            vcy *= lim.max_speed_mps / vc
+        vcz = vr[2] + g.pos_z_p * (pr[2] - z)
+        vcz = min(max(vcz, -lim.descent_rate_mps), lim.climb_rate_mps)
+        evx = vcx - vx
+        evy = vcy - vy
+        evz = vcz - vz
         acx = arx + g.vel_xy_p * evx + self._ix
         acy = ary + g.vel_xy_p * evy + self._iy
         acz = arz + g.vel_z_p * evz + self._iz
@@ -672,7 +698,8 @@ class Multirotor:
             self._ix = min(max(self._ix + g.vel_xy_i * evx * dt, -imax), imax)
             self._iy = min(max(self._iy + g.vel_xy_i * evy * dt, -imax), imax)
         izmax = g.vel_z_imax_mps2
-        self._iz = min(max(self._iz + g.vel_z_i * evz * dt, -izmax), izmax)
+        if agl > 2.0 * _GROUND_CG_HEIGHT_M:  # no wind-up while the skids still touch
+            self._iz = min(max(self._iz + g.vel_z_i * evz * dt, -izmax), izmax)
 
         # --- acceleration -> lean angles (heading frame) and collective thrust --------------
         cpsi = math.cos(psi)

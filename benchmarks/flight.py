@@ -1,0 +1,194 @@
+"""Flight model benchmark: speed (times real time) and the integration/control-rate study.
+
+Run as ``python benchmarks/flight.py [--quick]``. Prints readable tables and, as its last line,
+one JSON object with the figures. What it measures:
+
+* **speed**: simulated seconds per wall-clock second for one vehicle (hovering, and flying
+  random 25 m setpoints once a second as the training env does) and per vehicle of a 3-vehicle
+  ``Fleet`` advanced 1 s at a time sampled every 0.1 s; the cost of ``reset`` against building
+  a new vehicle (JSBSim's XML parse);
+* **integration rate**: the same manoeuvre (a 25 m step, then a 200 m leg) at several JSBSim
+  rates, compared with a 480 Hz reference run: the largest position difference, the 25 m
+  step's settling time and the speed, so that the default rate is chosen by measurement;
+* **control rate**: the Python position loop at several rates at the default JSBSim rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from fgw_service.flight import Fleet, Multirotor, Venue  # noqa: E402
+
+
+def _manoeuvre(sim_rate_hz: float, control_rate_hz: float) -> dict[str, float | bool]:
+    """A 25 m step, then a 200 m leg; positions every 0.05 s, plus the step's figures."""
+    v = Multirotor(
+        start_m=(100.0, 500.0, 40.0),
+        venue=Venue(),
+        sim_rate_hz=sim_rate_hz,
+        control_rate_hz=control_rate_hz,
+    )
+    v.advance(1.0)
+    v.set_position_target((125.0, 500.0, 40.0))
+    track: list[tuple[float, float, float]] = []
+    step_x: list[float] = []
+    max_tilt = 0.0
+    max_speed = 0.0
+    t0 = time.perf_counter()
+    for k in range(40 * 20):  # 40 s
+        if k == 10 * 20:
+            v.set_position_target((325.0, 500.0, 40.0))
+        v.advance(0.05)
+        s = v.state
+        track.append(tuple(s.position_m))
+        if k < 10 * 20:
+            step_x.append(float(s.position_m[0]))
+        max_tilt = max(max_tilt, math.degrees(s.tilt_rad))
+        max_speed = max(max_speed, s.speed_mps)
+    wall = time.perf_counter() - t0
+    err = np.abs(np.array(step_x) - 125.0)
+    outside = np.nonzero(err > 1.0)[0]
+    settle = 0.05 * (outside[-1] + 1) if len(outside) else 0.0
+    final = np.array(track[-1])
+    diverged = not np.all(np.isfinite(final)) or abs(final[0] - 325.0) > 1.0
+    return {
+        "track": np.array(track),
+        "settle_s": settle,
+        "overshoot_m": max(0.0, max(step_x) - 125.0),
+        "max_tilt_deg": max_tilt,
+        "max_speed_mps": max_speed,
+        "diverged": bool(diverged),
+        "x_realtime": 40.0 / wall,
+    }
+
+
+def _speed_single(seconds: float) -> dict[str, float]:
+    rng = np.random.default_rng(1)
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
+    t0 = time.perf_counter()
+    v.advance(seconds)
+    hover = seconds / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for _ in range(int(seconds)):
+        x, y, _z = v.position_m()
+        dx, dy = [(25, 0), (-25, 0), (0, 25), (0, -25), (0, 0)][int(rng.integers(5))]
+        v.set_position_target((x + dx, y + dy, 40.0))
+        v.advance(1.0)
+    moving = seconds / (time.perf_counter() - t0)
+    return {"hover_x_realtime": hover, "moving_x_realtime": moving}
+
+
+def _speed_fleet(seconds: float) -> float:
+    rng = np.random.default_rng(2)
+    fleet = Fleet(
+        [Multirotor(name=f"uav{i}", start_m=(300.0 + 200 * i, 500.0, 40.0), venue=Venue())
+         for i in range(3)]
+    )
+    t0 = time.perf_counter()
+    for _ in range(int(seconds)):
+        for v in fleet:
+            x, y, _z = v.position_m()
+            v.set_position_target((x + rng.uniform(-25, 25), y + rng.uniform(-25, 25), 40.0))
+        fleet.advance(1.0, sample_interval_s=0.1)
+    wall = time.perf_counter() - t0
+    return seconds / wall  # fleet-seconds per wall-second (each vehicle advanced that much)
+
+
+def _reset_cost(n: int) -> dict[str, float]:
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
+    t0 = time.perf_counter()
+    for i in range(n):
+        v.reset(start_m=(100.0 + i % 800, 500.0, 40.0))
+    reset_ms = (time.perf_counter() - t0) / n * 1e3
+    t0 = time.perf_counter()
+    for i in range(max(3, n // 10)):
+        Multirotor(start_m=(100.0 + i, 500.0, 40.0), venue=Venue())
+    new_ms = (time.perf_counter() - t0) / max(3, n // 10) * 1e3
+    return {"reset_ms": reset_ms, "new_vehicle_ms": new_ms}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs (a smoke check)")
+    args = parser.parse_args()
+    seconds = 60.0 if args.quick else 300.0
+
+    print("Integration rate (control loop 40 Hz); reference: JSBSim at 480 Hz")
+    ref = _manoeuvre(480.0, 40.0)
+    rates = {}
+    print(f"{'sim Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
+          f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}")
+    for hz in (40.0, 80.0, 120.0, 240.0, 480.0):
+        r = _manoeuvre(hz, 40.0)
+        dev = float(np.max(np.linalg.norm(r["track"] - ref["track"], axis=1)))
+        if not np.isfinite(dev):
+            dev = float("inf")
+        rates[str(int(hz))] = {
+            "max_dev_from_480hz_m": dev,
+            "settle_s": r["settle_s"],
+            "overshoot_m": r["overshoot_m"],
+            "max_tilt_deg": r["max_tilt_deg"],
+            "max_speed_mps": r["max_speed_mps"],
+            "diverged": r["diverged"],
+            "x_realtime": r["x_realtime"],
+        }
+        print(f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
+              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}"
+              + ("  DIVERGED" if r["diverged"] else ""))
+
+    print("\nControl (Python position loop) rate, JSBSim at 120 Hz; reference: control at 120 Hz")
+    ctrl_ref = _manoeuvre(120.0, 120.0)
+    print(f"{'ctrl Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
+          f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}")
+    controls = {}
+    for hz in (10.0, 20.0, 40.0, 60.0, 120.0):
+        r = _manoeuvre(120.0, hz)
+        dev = float(np.max(np.linalg.norm(r["track"] - ctrl_ref["track"], axis=1)))
+        controls[str(int(hz))] = {
+            "max_dev_from_120hz_control_m": dev,
+            "settle_s": r["settle_s"],
+            "overshoot_m": r["overshoot_m"],
+            "max_tilt_deg": r["max_tilt_deg"],
+            "max_speed_mps": r["max_speed_mps"],
+            "x_realtime": r["x_realtime"],
+        }
+        print(f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
+              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}")
+
+    single = _speed_single(seconds)
+    fleet = _speed_fleet(seconds / 3.0)
+    reset = _reset_cost(200)
+    print("\nSpeed at the defaults (JSBSim 120 Hz, control 40 Hz), simulated s per wall s")
+    print(f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x")
+    print(f"  one vehicle, a 25 m setpoint each 1 s:  {single['moving_x_realtime']:8.0f} x")
+    print(f"  3-vehicle fleet, sampled every 0.1 s:   {fleet:8.0f} x (fleet),"
+          f" {3 * fleet:8.0f} x per vehicle")
+    print(f"  reset: {reset['reset_ms']:.3f} ms; new vehicle (XML load): "
+          f"{reset['new_vehicle_ms']:.2f} ms ({reset['new_vehicle_ms'] / reset['reset_ms']:.0f}x)")
+    figures = {
+        "benchmark": "flight",
+        "sim_rate_hz": 120.0,
+        "control_rate_hz": 40.0,
+        "hover_x_realtime": single["hover_x_realtime"],
+        "moving_x_realtime": single["moving_x_realtime"],
+        "fleet3_x_realtime": fleet,
+        "fleet3_per_vehicle_x_realtime": 3 * fleet,
+        "reset_ms": reset["reset_ms"],
+        "new_vehicle_ms": reset["new_vehicle_ms"],
+        "integration_rate": rates,
+        "control_rate": controls,
+    }
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
