@@ -34,9 +34,8 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
+from . import _core, phy, propagation
 from . import defaults as d
-from . import phy, propagation
 
 RATE_MANAGERS = ("minstrel-ht", "ideal", "constant")
 ERROR_MODELS = phy.ERROR_MODELS

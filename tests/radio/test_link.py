@@ -1,0 +1,158 @@
+"""Link behaviour a user would notice: goodput, rate adaptation dynamics, determinism, errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fgw_service.radio import IntervalReport, Link, LinkParams, phy
+from fgw_service.radio.sweep import step, time_to_fraction
+
+PARAMS_2412 = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9)
+
+
+def _settle(link: Link, dist: float, seconds: int = 3) -> IntervalReport:
+    link.advance(np.full(10 * seconds, dist), 0.1)
+    return link.advance(np.full(20, dist), 0.1)
+
+
+def test_goodput_near_09_of_phy_rate_at_mcs7_short_range():
+    rep = _settle(Link(LinkParams(), "minstrel-ht", seed=3), 25.0)
+    assert rep.dominant_mcs == 7
+    ratio = rep.throughput_mbps / 65.0
+    assert 0.85 <= ratio <= 0.93, ratio
+
+
+def test_ampdu_limited_by_ppdu_duration_at_low_mcs():
+    link = Link(LinkParams(), "constant", constant_mcs=0, seed=1)
+    # 5.484 ms at 6.5 Mbit/s holds ~3 subframes of 1472 bytes, far below 65535 bytes.
+    assert link._max_n[0] == 3
+    assert phy.ht_ppdu_duration_s(3 * 1472, phy.ht_mcs(0)) <= 5.484e-3
+    assert link._max_n[7] > 20
+
+
+@pytest.mark.parametrize("dist, snr_mcs", [(100.0, 7), (550.0, 6), (900.0, 4)])
+def test_minstrel_settles_on_best_mcs_of_static_link(dist, snr_mcs):
+    ideal = _settle(Link(PARAMS_2412, "ideal", seed=5), dist)
+    mh = _settle(Link(PARAMS_2412, "minstrel-ht", seed=5), dist)
+    assert ideal.dominant_mcs == snr_mcs
+    assert mh.dominant_mcs == ideal.dominant_mcs
+    # Sampling costs a little: most MPDUs at the best MCS.
+    assert mh.mcs_histogram[snr_mcs] / sum(mh.mcs_histogram) > 0.9
+
+
+def test_ideal_at_least_minstrel_on_static_links_on_average():
+    gaps = []
+    for dist in (50, 200, 400, 600, 800, 950):
+        i = _settle(Link(PARAMS_2412, "ideal", seed=11), float(dist)).throughput_mbps
+        m = _settle(Link(PARAMS_2412, "minstrel-ht", seed=11), float(dist)).throughput_mbps
+        gaps.append(i - m)
+    assert np.mean(gaps) >= 0.0
+
+
+def _step_times(from_m, to_m, mgr):
+    times = []
+    for seed in range(3):
+        rows = step(PARAMS_2412, from_m, to_m, 5.0, 12.0, 0.05, rate_manager=mgr, seed=seed)
+        times.append(time_to_fraction(rows, 5.0, settle_s=4.0))
+    return float(np.mean(times)), rows
+
+
+def test_minstrel_climbs_after_improvement_later_than_ideal():
+    t_m, rows = _step_times(900.0, 300.0, "minstrel-ht")
+    t_i, _ = _step_times(900.0, 300.0, "ideal")
+    before = np.mean([v for t, v in rows if 3.0 <= t < 5.0])
+    after = np.mean([v for t, v in rows if t >= 8.0])
+    assert after > before + 10.0
+    assert math.isfinite(t_m)
+    # Minstrel must find the new rates by sampling: more than one statistics interval.
+    assert t_m > t_i
+    assert t_m > 0.05
+
+
+def test_minstrel_falls_after_degradation_later_than_ideal():
+    link_m = Link(PARAMS_2412, "minstrel-ht", seed=2)
+    link_i = Link(PARAMS_2412, "ideal", seed=2)
+    _settle(link_m, 300.0)
+    _settle(link_i, 300.0)
+    assert link_m.current_mcs == 7
+    # Right after moving away, Minstrel still transmits at the old, now failing, rate.
+    r_m = link_m.advance([900.0], 0.02)
+    r_i = link_i.advance([900.0], 0.02)
+    assert r_m.mcs_histogram[7] > 0
+    assert r_i.mcs_histogram[7] == 0
+    assert r_m.throughput_mbps < r_i.throughput_mbps
+    # ...and steps down later, once the losses show in its statistics.
+    rest = _settle(link_m, 900.0, seconds=2)
+    assert rest.dominant_mcs == 4
+
+
+def test_same_seed_same_bytes_and_state_persists():
+    d = np.linspace(100, 900, 50)
+    a = Link(PARAMS_2412, seed=42)
+    b = Link(PARAMS_2412, seed=42)
+    ra = [a.advance(d[i:i + 10], 0.1).delivered_bytes for i in range(0, 50, 10)]
+    rb = [b.advance(d[i:i + 10], 0.1).delivered_bytes for i in range(0, 50, 10)]
+    assert ra == rb
+    c = Link(PARAMS_2412, seed=43)
+    rc = [c.advance(d[i:i + 10], 0.1).delivered_bytes for i in range(0, 50, 10)]
+    assert rc != ra
+    # State persists: a warmed-up link does better in its first 0.1 s than a fresh one.
+    warm = Link(LinkParams(), seed=1)
+    warm.advance(np.full(20, 50.0), 0.1)
+    fresh = Link(LinkParams(), seed=1)
+    assert warm.advance([50.0], 0.1).delivered_bytes > fresh.advance([50.0], 0.1).delivered_bytes
+    assert warm.time_s == pytest.approx(2.1)
+
+
+def test_report_fields_consistent():
+    link = Link(LinkParams(), seed=0)
+    rep = link.advance(np.full(5, 100.0), 0.2)
+    assert rep.duration_s == pytest.approx(1.0)
+    assert rep.throughput_mbps == pytest.approx(rep.delivered_bytes * 8 / 1e6)
+    assert rep.delivered_bytes == rep.mpdus_delivered * 1400
+    assert sum(rep.mcs_histogram) == rep.mpdus_sent
+    assert rep.mean_snr_db == pytest.approx(float(link.snr_db(100.0)))
+
+
+def test_offered_load_caps_throughput_and_out_of_range_is_zero():
+    low = _settle(Link(LinkParams(), seed=0, offered_load_mbps=10.0), 50.0)
+    assert low.throughput_mbps == pytest.approx(10.0, rel=0.03)
+    dead = _settle(Link(LinkParams(), seed=0), 1000.0)  # below MinimumRssi -82 dBm
+    assert dead.delivered_bytes == 0
+    alive = _settle(Link(LinkParams(min_rssi_dbm=None), seed=0), 1000.0)
+    assert alive.delivered_bytes > 0
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"tx_power_dbm": float("nan")}, "tx_power_dbm"),
+    ({"tx_power_dbm": 500.0}, "tx_power_dbm"),
+    ({"bandwidth_hz": 30e6}, "bandwidth_hz"),
+    ({"friis_frequency_hz": -1.0}, "friis_frequency_hz"),
+    ({"noise_figure_db": -3.0}, "noise_figure_db"),
+    ({"spatial_streams": 3}, "spatial_streams"),
+    ({"cw_min": 31, "cw_max": 15}, "cw_max"),
+])
+def test_bad_params_raise_naming_the_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        LinkParams(**kwargs)
+
+
+def test_bad_link_inputs_raise_naming_the_parameter():
+    with pytest.raises(ValueError, match="rate_manager"):
+        Link(LinkParams(), rate_manager="arf")
+    with pytest.raises(ValueError, match="error_model"):
+        Link(LinkParams(), error_model="nist")
+    with pytest.raises(ValueError, match="constant_mcs"):
+        Link(LinkParams(), rate_manager="constant", constant_mcs=9)
+    link = Link(LinkParams())
+    with pytest.raises(ValueError, match="distances_m"):
+        link.advance([10.0, -1.0], 0.1)
+    with pytest.raises(ValueError, match="distances_m"):
+        link.advance([float("nan")], 0.1)
+    with pytest.raises(ValueError, match="distances_m"):
+        link.advance([], 0.1)
+    with pytest.raises(ValueError, match="sample_interval_s"):
+        link.advance([10.0], 0.0)
