@@ -1,6 +1,6 @@
 // ns-3 reference harness for fgw-service's radio model.
 //
-// One program, five modes (--mode=curve|step|relay|speed|facts); see tools/ns3/README.md.
+// One program, seven modes (--mode=curve|step|relay|speed|facts|per|aggregation); see tools/ns3/README.md.
 // It builds the link the radio model imitates: 802.11n at 2.4 GHz (channel 1, 20 MHz), ad-hoc MAC,
 // YansWifiChannel with ConstantSpeedPropagationDelay and FriisPropagationLoss, a rate manager
 // (Minstrel-HT by default), an error-rate model (TableBased by default) and a UDP constant-bit-rate
@@ -826,6 +826,149 @@ ParseXy(const std::string& text)
     return Vector(v[0], v[1], 0);
 }
 
+
+/// Dumps ns-3's error-rate models directly: PER of one chunk of `size` bytes of HT MCS k data
+/// (20 MHz, 800 ns GI, 1 stream) against SNR, for both TableBased and Yans.
+int
+ModePer(double fromDb, double toDb, double stepDb, const std::string& sizes, const std::string& out,
+        const std::string& cmdline)
+{
+    std::vector<double> sizeList = ParseList(sizes);
+    Ptr<TableBasedErrorRateModel> table = CreateObject<TableBasedErrorRateModel>();
+    Ptr<YansErrorRateModel> yans = CreateObject<YansErrorRateModel>();
+    std::ofstream f(out);
+    f << "# fgw-service ns-3 reference (tools/ns3/ns3_reference.cc), mode=per\n";
+    f << "# ns-3 version: 3.44 (PyPI wheel ns3-3.44.post0), generated " << NowUtc() << "\n";
+    f << "# command: " << cmdline << "\n";
+    f << "# per = 1 - ErrorRateModel::GetChunkSuccessRate(HtMcsK, txVector, snr, 8*size_bytes) for"
+         " the DATA field; txVector HT_MF, 20 MHz, 800 ns GI, Nss 1; snr is linear in the call,"
+         " listed here in dB. TableBased SizeThreshold="
+      << AttrDefault("ns3::TableBasedErrorRateModel", "SizeThreshold") << "\n";
+    f << "# note: ns-3 also draws errors for the PHY headers (L-SIG, HT-SIG) with the same model;"
+         " this file is the payload part only\n";
+    f << "error_model,mcs,size_bytes,snr_db,per\n";
+    int n = static_cast<int>(std::floor((toDb - fromDb) / stepDb + 1e-9)) + 1;
+    for (const std::string name : {"table", "yans"})
+    {
+        Ptr<ErrorRateModel> model = (name == "table") ? Ptr<ErrorRateModel>(table)
+                                                      : Ptr<ErrorRateModel>(yans);
+        for (int mcs = 0; mcs <= 7; ++mcs)
+        {
+            WifiTxVector v;
+            v.SetMode(HtPhy::GetHtMcs(mcs));
+            v.SetPreambleType(WIFI_PREAMBLE_HT_MF);
+            v.SetChannelWidth(20);
+            v.SetGuardInterval(NanoSeconds(800));
+            v.SetNss(1);
+            for (double size : sizeList)
+            {
+                for (int i = 0; i < n; ++i)
+                {
+                    double snrDb = fromDb + i * stepDb;
+                    double ok = model->GetChunkSuccessRate(v.GetMode(),
+                                                           v,
+                                                           std::pow(10.0, snrDb / 10.0),
+                                                           static_cast<uint64_t>(size * 8));
+                    f << name << "," << mcs << "," << size << "," << std::fixed
+                      << std::setprecision(2) << snrDb << "," << std::scientific
+                      << std::setprecision(6) << 1.0 - ok << std::defaultfloat << "\n";
+                }
+            }
+        }
+    }
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
+/// A-MPDU aggregation at each constant HT MCS on a loss-free 10 m link: MPDUs per PPDU and the
+/// goodput that ns-3's MAC reaches with that MCS (the MAC-efficiency golden numbers).
+int
+ModeAggregation(LinkSettings s, double warmupS, double seconds, const std::string& out,
+                const std::string& cmdline)
+{
+    std::ostringstream body;
+    for (int mcs = 0; mcs <= 7; ++mcs)
+    {
+        s.rateManager = "constant";
+        s.constantMcs = mcs;
+        RngSeedManager::SetSeed(1);
+        RngSeedManager::SetRun(1);
+        RngSeedManager::ResetNextStreamIndex();
+        Probe probe;
+        double stop = warmupS + seconds;
+        TwoNode t = BuildTwoNode(s, 10.0, 0.0, stop + 1.0, &probe);
+        struct Agg
+        {
+            bool measuring{false};
+            uint64_t ppdus{0};
+            uint64_t mpdus{0};
+            uint64_t bytes{0};
+            uint64_t maxInPpdu{0};
+            uint64_t cur{0};
+        };
+        auto agg = std::make_shared<Agg>();
+        Ptr<WifiNetDevice> txDev = DynamicCast<WifiNetDevice>(t.devices.Get(0));
+        txDev->GetPhy()->TraceConnectWithoutContext(
+            "MonitorSnifferTx",
+            Callback<void, Ptr<const Packet>, uint16_t, WifiTxVector, MpduInfo, uint16_t>(
+                [agg](Ptr<const Packet> p, uint16_t, WifiTxVector v, MpduInfo info, uint16_t) {
+                    if (!agg->measuring || v.GetModulationClass() != WIFI_MOD_CLASS_HT)
+                    {
+                        return;
+                    }
+                    WifiMacHeader hdr;
+                    p->PeekHeader(hdr);
+                    if (!hdr.IsQosData())
+                    {
+                        return;
+                    }
+                    agg->mpdus++;
+                    agg->bytes += p->GetSize();
+                    if (info.type == NORMAL_MPDU || info.type == SINGLE_MPDU ||
+                        info.type == FIRST_MPDU_IN_AGGREGATE)
+                    {
+                        agg->ppdus++;
+                        agg->cur = 0;
+                    }
+                    agg->cur++;
+                    agg->maxInPpdu = std::max(agg->maxInPpdu, agg->cur);
+                }));
+        std::vector<double> bins;
+        SampleBins(t.sink, warmupS, 1.0, static_cast<int>(std::lround(seconds)), &bins);
+        Simulator::Schedule(Seconds(warmupS), [agg]() { agg->measuring = true; });
+        Simulator::Stop(Seconds(stop + 1e-6));
+        Simulator::Run();
+        Simulator::Destroy();
+        double mean = 0.0;
+        for (double b : bins)
+        {
+            mean += b / bins.size();
+        }
+        WifiTxVector v;
+        v.SetMode(HtPhy::GetHtMcs(mcs));
+        v.SetPreambleType(WIFI_PREAMBLE_HT_MF);
+        v.SetChannelWidth(20);
+        v.SetGuardInterval(NanoSeconds(800));
+        v.SetNss(1);
+        double phyMbps = HtPhy::GetHtMcs(mcs).GetDataRate(v) / 1e6;
+        body << mcs << "," << phyMbps << "," << std::fixed << std::setprecision(3)
+             << static_cast<double>(agg->mpdus) / agg->ppdus << "," << agg->maxInPpdu << ","
+             << static_cast<double>(agg->bytes) / agg->mpdus << "," << mean << ","
+             << mean / phyMbps << std::defaultfloat << "\n";
+        std::cerr << "MCS " << mcs << ": " << mean << " Mbit/s\n";
+    }
+    std::ofstream f(out);
+    WriteSettingsHeader(f, s, "aggregation", cmdline);
+    f << "# ConstantRateWifiManager DataMode=HtMcsK ControlMode=HtMcs0, 10 m (no losses), warm-up "
+      << warmupS << " s, " << seconds << " measured s; counts from the sender's MonitorSnifferTx"
+      << " (QoS data MPDUs incl. MAC header and FCS, without A-MPDU delimiters/padding)\n";
+    f << "mcs,phy_rate_mbps,mean_mpdus_per_ppdu,max_mpdus_per_ppdu,mean_mpdu_bytes,goodput_mbps,"
+         "goodput_over_phy_rate\n";
+    f << body.str();
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
 } // namespace
 
 int
@@ -850,9 +993,13 @@ main(int argc, char** argv)
     std::string fap1 = "1000,1000";
     std::string fap2 = "1000,0";
     double backhaulTxDbm = std::nan("");
+    double snrFromDb = -5;
+    double snrToDb = 35;
+    double snrStepDb = 0.5;
+    std::string perSizes = "32,1200,1466";
 
     CommandLine cmd(__FILE__);
-    cmd.AddValue("mode", "curve | step | relay | speed | facts", mode);
+    cmd.AddValue("mode", "curve | step | relay | speed | facts | per | aggregation", mode);
     cmd.AddValue("out", "output CSV path (curve, step, relay)", out);
     cmd.AddValue("txPowerDbm", "transmit power (TxPowerStart = TxPowerEnd), dBm", s.txPowerDbm);
     cmd.AddValue("friisFrequencyHz", "FriisPropagationLossModel Frequency, Hz", s.friisFrequencyHz);
@@ -880,6 +1027,10 @@ main(int argc, char** argv)
     cmd.AddValue("fap1", "relay: FAP1 position x,y", fap1);
     cmd.AddValue("fap2", "relay: FAP2 position x,y", fap2);
     cmd.AddValue("backhaulTxPowerDbm", "relay: backhaul tx power (default: txPowerDbm)", backhaulTxDbm);
+    cmd.AddValue("snrFromDb", "per: first SNR, dB", snrFromDb);
+    cmd.AddValue("snrToDb", "per: last SNR, dB", snrToDb);
+    cmd.AddValue("snrStepDb", "per: SNR step, dB", snrStepDb);
+    cmd.AddValue("sizes", "per: comma-separated chunk sizes, bytes", perSizes);
     cmd.Parse(argc, argv);
 
     if (s.minRssiDbm != "none")
@@ -920,6 +1071,14 @@ main(int argc, char** argv)
     {
         return ModeFacts(s);
     }
-    std::cerr << "--mode must be curve, step, relay, speed or facts, not " << mode << "\n";
+    if (mode == "per")
+    {
+        return ModePer(snrFromDb, snrToDb, snrStepDb, perSizes, out, cmdline);
+    }
+    if (mode == "aggregation")
+    {
+        return ModeAggregation(s, warmupS, seconds, out, cmdline);
+    }
+    std::cerr << "--mode must be curve, step, relay, speed, facts, per or aggregation, not " << mode << "\n";
     return 2;
 }

@@ -67,6 +67,11 @@ def _curve(name: str, what: str, *args: str) -> Job:
 JOBS: tuple[Job, ...] = (
     Job("ns3_defaults", ("--mode=facts",), "ns-3 3.44 attribute defaults and built-device values",
         stdout=True),
+    Job("per_tables", ("--mode=per", "--snrFromDb=-5", "--snrToDb=35", "--snrStepDb=0.5",
+                       "--sizes=32,1200,1466"),
+        "ns-3's TableBased and Yans PER per HT MCS, chunk size and SNR (the models alone)"),
+    Job("aggregation_constant_mcs", ("--mode=aggregation", "--warmupS=1", "--seconds=3"),
+        "MPDUs per A-MPDU and goodput at each constant HT MCS on a loss-free 10 m link"),
     _curve("curve_default", "pure ns-3 defaults: 16.0206 dBm, Friis at 5.15 GHz, MinimumRssi -82"),
     _curve("curve_yans_default", "as curve_default with YansErrorRateModel", "--errorModel=yans"),
     _curve("curve_10dbm_5150_rssi82", "10 dBm, Friis 5.15 GHz, MinimumRssi -82",
