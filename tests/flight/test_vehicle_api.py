@@ -1,0 +1,275 @@
+"""The vehicle API the env and the SITL use: setpoints, modes, take-off/landing, waypoints,
+reset, wind, and the fleet's lock-step clock."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fgw_service.flight import (
+    CommandRefused,
+    Fleet,
+    FlightLimits,
+    GeoFrame,
+    Multirotor,
+    Venue,
+    Waypoint,
+    WindSettings,
+)
+
+
+@pytest.fixture(scope="module")
+def venue() -> Venue:
+    return Venue(1000.0, 1000.0)
+
+
+@pytest.mark.parametrize(
+    "bad", [(float("nan"), 10.0, 40.0), (10.0, float("inf"), 40.0), (10.0, 10.0, -math.inf)]
+)
+def test_non_finite_setpoints_raise_and_leave_the_flight_intact(bad, venue) -> None:
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue)
+    v.set_position_target((510.0, 500.0, 40.0))
+    with pytest.raises(ValueError, match="position_m"):
+        v.set_position_target(bad)
+    with pytest.raises(ValueError, match="velocity_mps"):
+        v.set_velocity_target(bad)
+    v.advance(10.0)
+    assert np.allclose(v.state.position_m, [510.0, 500.0, 40.0], atol=0.3)
+
+
+def test_wrong_shapes_and_types_raise() -> None:
+    v = Multirotor(start_m=(0.0, 0.0, 40.0))
+    with pytest.raises(ValueError, match="position_m"):
+        v.set_position_target((1.0, 2.0))
+    with pytest.raises(TypeError, match="position_m"):
+        v.set_position_target(5.0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="dt_s"):
+        v.advance(-1.0)
+    with pytest.raises(ValueError, match="out_of_venue"):
+        Multirotor(out_of_venue="wrap")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="control_rate_hz"):
+        Multirotor(sim_rate_hz=120.0, control_rate_hz=50.0)
+    with pytest.raises(ValueError, match="max_speed_mps"):
+        FlightLimits(max_speed_mps=0.0)
+    with pytest.raises(ValueError, match="max_tilt_deg"):
+        FlightLimits(max_tilt_deg=float("nan"))
+
+
+def test_out_of_venue_setpoints_are_clamped(venue) -> None:
+    v = Multirotor(start_m=(990.0, 500.0, 40.0), venue=venue, out_of_venue="clamp")
+    used = v.set_position_target((1100.0, -50.0, 2.0))
+    np.testing.assert_allclose(used, [1000.0, 0.0, venue.min_altitude_m])
+    v.advance(120.0)
+    s = v.state
+    np.testing.assert_allclose(s.position_m, [1000.0, 0.0, venue.min_altitude_m], atol=0.3)
+    assert s.altitude_agl_m >= venue.min_altitude_m - 0.3
+
+
+def test_out_of_venue_setpoints_raise_when_configured(venue) -> None:
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, out_of_venue="error")
+    v.set_position_target((520.0, 500.0, 40.0))
+    with pytest.raises(ValueError, match=r"position_m outside the venue: x = 1001"):
+        v.set_position_target((1001.0, 500.0, 40.0))
+    with pytest.raises(ValueError, match="z = 200"):
+        v.set_position_target((500.0, 500.0, 200.0))
+    v.advance(15.0)  # the earlier, valid target still flies
+    assert np.allclose(v.state.position_m, [520.0, 500.0, 40.0], atol=0.3)
+
+
+def test_velocity_target_is_limited_and_times_out_like_guided(venue) -> None:
+    limits = FlightLimits()
+    v = Multirotor(start_m=(100.0, 500.0, 40.0), venue=venue, limits=limits)
+    used = v.set_velocity_target((30.0, 0.0, 5.0))
+    np.testing.assert_allclose(used, [limits.max_speed_mps, 0.0, limits.climb_rate_mps])
+    v.set_velocity_target((4.0, 3.0, 0.0))
+    v.advance(2.9)
+    s = v.state
+    assert s.mode == "velocity"
+    assert s.velocity_mps[:2] == pytest.approx([4.0, 3.0], abs=0.5)
+    v.advance(15.0)  # no new command for > 3 s: it stops and holds
+    s = v.state
+    assert s.mode == "position" and s.speed_mps < 0.2
+    stopped_at = s.position_m.copy()
+    v.advance(5.0)
+    assert np.linalg.norm(v.state.position_m - stopped_at) < 0.2
+
+
+def test_velocity_target_stops_at_the_venue_edge(venue) -> None:
+    v = Multirotor(start_m=(980.0, 500.0, 40.0), venue=venue)
+    for _ in range(10):
+        v.set_velocity_target((8.0, 0.0, 0.0))
+        v.advance(1.0)
+    assert v.state.position_m[0] <= 1000.0 + 1.5
+
+
+def test_takeoff_hover_and_landing_from_a_pad(venue) -> None:
+    v = Multirotor(start_m=(50.0, 60.0, 0.0), airborne=False, venue=venue)
+    s = v.state
+    assert s.landed and not s.armed and s.mode == "landed"
+    assert s.position_m[2] == pytest.approx(0.15, abs=0.02)
+    with pytest.raises(CommandRefused, match="not armed"):
+        v.takeoff(30.0)
+    with pytest.raises(CommandRefused, match="take off first"):
+        v.set_position_target((60.0, 60.0, 30.0))
+    v.advance(5.0)  # sitting disarmed: nothing moves, time passes
+    assert v.time_s == pytest.approx(5.0) and v.state.landed
+    v.arm()
+    v.takeoff(30.0)
+    climb = []
+    for _ in range(25):
+        v.advance(1.0)
+        climb.append(v.state.velocity_mps[2])
+    assert max(climb) <= FlightLimits().climb_rate_mps * 1.05
+    s = v.state
+    assert not s.landed and s.armed and s.mode == "position"
+    np.testing.assert_allclose(s.position_m, [50.0, 60.0, 30.0], atol=0.3)
+    with pytest.raises(CommandRefused, match="in flight"):
+        v.disarm()
+    v.land()
+    sink = []
+    for _ in range(60):
+        v.advance(1.0)
+        sink.append(-v.state.velocity_mps[2])
+        if v.landed:
+            break
+    s = v.state
+    assert s.landed and not s.armed and s.mode == "landed"
+    assert max(sink) <= FlightLimits().descent_rate_mps * 1.05
+    assert s.position_m[2] == pytest.approx(0.15, abs=0.03)
+    assert np.hypot(s.position_m[0] - 50.0, s.position_m[1] - 60.0) < 0.3
+    # again, from the ground
+    v.arm()
+    v.takeoff(10.0)
+    v.advance(15.0)
+    assert v.state.position_m[2] == pytest.approx(10.0, abs=0.3)
+
+
+def test_waypoints_are_flown_on_time_when_the_legs_are_feasible(venue) -> None:
+    v = Multirotor(start_m=(600.0, 600.0, 40.0), venue=venue)
+    # hover 20 s, then 100 m east at 5 m/s, then 60 m north at 3 m/s
+    wps = [Waypoint(20.0, (600.0, 600.0)), Waypoint(40.0, (700.0, 600.0)),
+           Waypoint(60.0, (700.0, 660.0, 40.0))]
+    v.follow(wps)
+    v.advance(20.0)
+    assert np.allclose(v.state.position_m, [600.0, 600.0, 40.0], atol=0.2)
+    v.advance(10.0)  # mid-leg: 650 m, give or take the lag of a real vehicle
+    assert abs(v.state.position_m[0] - 650.0) < 3.0
+    v.advance(10.0)
+    assert np.linalg.norm(v.state.position_m - [700.0, 600.0, 40.0]) < 3.0
+    v.advance(30.0)  # after the last waypoint it holds there
+    s = v.state
+    assert np.linalg.norm(s.position_m - [700.0, 660.0, 40.0]) < 0.3 and s.speed_mps < 0.2
+
+
+def test_waypoints_validation(venue) -> None:
+    v = Multirotor(start_m=(600.0, 600.0, 40.0), venue=venue, out_of_venue="error")
+    v.advance(5.0)
+    with pytest.raises(ValueError, match=r"waypoints\[0\]\.t_s"):
+        v.follow([Waypoint(3.0, (600.0, 600.0))])
+    with pytest.raises(ValueError, match=r"waypoints\[1\]\.position_m outside"):
+        v.follow([Waypoint(10.0, (600.0, 600.0)), Waypoint(20.0, (1600.0, 600.0))])
+    with pytest.raises(ValueError, match="position_m"):
+        Waypoint(1.0, (float("nan"), 0.0))
+    with pytest.raises(ValueError, match="empty"):
+        v.follow([])
+
+
+def test_fast_waypoint_legs_are_flown_late_within_limits(venue) -> None:
+    v = Multirotor(start_m=(100.0, 500.0, 40.0), venue=venue)
+    v.follow([Waypoint(10.0, (400.0, 500.0))])  # 30 m/s asked, 10 m/s allowed
+    top = 0.0
+    for _ in range(50):
+        v.advance(1.0)
+        top = max(top, v.state.speed_mps)
+    assert top <= 10.5
+    assert abs(v.state.position_m[0] - 400.0) < 0.5
+
+
+def test_reset_reuses_the_model_and_reproduces_the_flight(venue) -> None:
+    v = Multirotor(start_m=(200.0, 200.0, 40.0), venue=venue)
+    v.set_position_target((240.0, 230.0, 45.0))
+    v.advance(8.0)
+    first = v.state.position_m.copy()
+    fdm = v._fdm
+    v.reset(start_m=(200.0, 200.0, 40.0))
+    assert v._fdm is fdm and v.time_s == 0.0
+    np.testing.assert_allclose(v.state.position_m, [200.0, 200.0, 40.0], atol=1e-6)
+    v.set_position_target((240.0, 230.0, 45.0))
+    v.advance(8.0)
+    np.testing.assert_allclose(v.state.position_m, first, atol=1e-9)
+    v.reset(start_m=(10.0, 20.0, 0.0), airborne=False)
+    assert v.state.landed and not v.armed
+
+
+def test_steady_wind_is_held_against_and_turbulence_follows_the_seed(venue) -> None:
+    wind = WindSettings(speed_mps=8.0, from_deg=270.0, turbulence="moderate")
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, wind=wind, seed=11)
+    v.advance(60.0)
+    s = v.state
+    assert np.linalg.norm(s.position_m - [500.0, 500.0, 40.0]) < 0.5
+    # a west wind pushes east: the vehicle leans west (roll left with heading north)
+    assert s.attitude_rad[0] < 0.0
+    w = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, wind=wind, seed=11)
+    w.advance(60.0)
+    np.testing.assert_array_equal(w.state.position_m, s.position_m)
+    u = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, wind=wind, seed=12)
+    u.advance(60.0)
+    assert not np.array_equal(u.state.position_m, s.position_m)
+    with pytest.raises(ValueError, match="turbulence"):
+        WindSettings(turbulence="hurricane")  # type: ignore[arg-type]
+
+
+def test_state_fields_and_geodetic_position(venue) -> None:
+    home = GeoFrame(41.1780, -8.5980, 50.0)
+    v = Multirotor(start_m=(100.0, 200.0, 40.0), venue=venue, home=home, heading_deg=90.0)
+    v.advance(2.0)
+    s = v.state
+    assert s.time_s == pytest.approx(2.0)
+    assert s.position_m.shape == (3,) and s.velocity_mps.shape == (3,)
+    assert s.attitude_rad[2] == pytest.approx(math.pi / 2, abs=0.01)  # heading east
+    assert s.armed and not s.landed and s.mode == "position"
+    lat, lon, alt = home.enu_to_geodetic(s.position_m)
+    assert s.geodetic == pytest.approx((lat, lon, alt), abs=1e-7)
+    assert s.altitude_agl_m == pytest.approx(40.0, abs=0.1)
+
+
+def test_fleet_shares_one_clock_and_samples_the_flown_paths(venue) -> None:
+    vs = [Multirotor(name=f"u{i}", start_m=(100.0 * (i + 1), 500.0, 40.0), venue=venue)
+          for i in range(3)]
+    fleet = Fleet(vs)
+    vs[0].set_position_target((125.0, 500.0, 40.0))
+    traj = fleet.advance(duration_s=1.0, sample_interval_s=0.1)
+    assert traj.positions_m.shape == (10, 3, 3)
+    np.testing.assert_allclose(traj.times_s, np.arange(1, 11) * 0.1)
+    assert fleet.time_s == pytest.approx(1.0) and all(v.time_s == pytest.approx(1.0) for v in vs)
+    x0 = traj.positions_m[:, 0, 0]
+    assert np.all(np.diff(x0) >= -1e-9) and 100.0 < x0[-1] < 105.0  # accelerating, not teleported
+    assert traj.distances_m(0, 1).shape == (10,)
+    traj = fleet.advance(duration_s=9.0, sample_interval_s=0.5)
+    assert traj.positions_m.shape == (18, 3, 3)
+    assert traj.positions_m[-1, 0, 0] == pytest.approx(125.0, abs=1.0)
+    with pytest.raises(ValueError, match="sample_interval_s"):
+        fleet.advance(1.0, sample_interval_s=0.001)
+    with pytest.raises(ValueError, match="duration_s"):
+        fleet.advance(1.05, sample_interval_s=0.1)
+    late = Multirotor(start_m=(0.0, 0.0, 40.0))
+    late.advance(1.0)
+    with pytest.raises(ValueError, match="one simulation time"):
+        Fleet([Multirotor(start_m=(0.0, 0.0, 40.0)), late])
+
+
+def test_settings_read_from_the_project_config() -> None:
+    config = pytest.importorskip("fgw_service.config")
+    fs = config.FlightSettings()
+    limits = FlightLimits.from_settings(fs)
+    assert limits.max_speed_mps == 10.0 and limits.max_accel_mps2 == 2.5
+    assert limits.max_tilt_deg == 30.0
+    assert limits.climb_rate_mps == 2.5 and limits.descent_rate_mps == 1.5
+    venue = Venue.from_settings(config.Venue())
+    assert (venue.width_m, venue.height_m) == (1000.0, 1000.0)
+    wind = WindSettings.from_settings(fs.wind)
+    assert not wind.enabled
+    home = GeoFrame.from_home(config.Venue().home)
+    assert home.lat_deg == pytest.approx(41.178)
