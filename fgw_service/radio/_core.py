@@ -471,10 +471,14 @@ def run_link(
             n_ok = 0
             if det[s] != 0 and u[pos] < p_hdr_ok[s]:
                 p = p_mpdu_ok[s, rate]
-                for k in range(n):
-                    if u[pos + 1 + k] < p:
-                        n_ok += 1
-            pos += 1 + n
+                if p >= 1.0:
+                    n_ok = n
+                elif p > 0.0:
+                    for k in range(n):
+                        if u[pos + 1 + k] < p:
+                            n_ok += 1
+                    pos += n
+            pos += 1
             resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
             pos += 1
             hist[rate] += n

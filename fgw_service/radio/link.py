@@ -393,6 +393,11 @@ class Link:
         self._manager_kind = {"minstrel-ht": _core.MGR_MINSTREL, "ideal": _core.MGR_IDEAL,
                               "constant": _core.MGR_CONSTANT}[self.rate_manager]
         self._clock_s = 0.0
+        lam = d.SPEED_OF_LIGHT_M_S / p.friis_frequency_hz
+        self._friis_const_db = (20.0 * math.log10(4.0 * math.pi / lam)
+                                + 10.0 * math.log10(d.FRIIS_SYSTEM_LOSS))
+        self._eirp_dbm = p.tx_power_dbm + p.tx_gain_db + p.rx_gain_db
+        self._noise_dbm = propagation.noise_power_dbm(p.bandwidth_hz, p.noise_figure_db)
 
     def _init_sample_table(self, n_cols: int) -> NDArray[np.int64]:
         """InitSampleTable: a random permutation of the 8 rate ids per column (ns-3's scheme)."""
@@ -444,11 +449,17 @@ class Link:
         if dt <= 0:
             raise ValueError(f"sample_interval_s: must be positive, got {sample_interval_s}")
         p = self.params
-        snr = self.params.snr_db(dist)
-        det = np.ones(dist.size, dtype=np.uint8)
+        # Friis inline (same formula as propagation.rx_power_dbm, constants precomputed).
+        loss = 20.0 * np.log10(np.maximum(dist, 1e-300)) + self._friis_const_db
+        loss = np.maximum(loss, d.FRIIS_MIN_LOSS_DB)
+        if not dist.all():
+            loss[dist <= 0.0] = d.FRIIS_MIN_LOSS_DB
+        rssi = self._eirp_dbm - loss
+        snr = rssi - self._noise_dbm
         if p.min_rssi_dbm is not None:
-            rssi = self.params.rx_power_dbm(dist)
             det = ((rssi >= p.min_rssi_dbm) & (snr >= p.preamble_threshold_db)).astype(np.uint8)
+        else:
+            det = np.ones(dist.size, dtype=np.uint8)
         gidx = np.floor(snr * 100.0 + 0.5) - round(_SNR_GRID_MIN_DB * 100)
         gidx = np.clip(gidx, 0, self._hdr_grid.shape[0] - 1).astype(np.int64)
         p_hdr = self._hdr_grid[gidx]
@@ -484,10 +495,10 @@ class Link:
             duration_s=duration,
             delivered_bytes=delivered,
             throughput_mbps=delivered * 8.0 / duration / 1e6,
-            mean_snr_db=float(np.mean(snr)),
+            mean_snr_db=float(snr.sum() / snr.size),
             mcs_histogram=tuple(int(x) for x in mcs_hist),
             mpdus_sent=int(out[2]),
             mpdus_delivered=int(out[1]),
             exchanges=int(out[3]),
-            mean_distance_m=float(np.mean(dist)),
+            mean_distance_m=float(dist.sum() / dist.size),
         )
