@@ -11,6 +11,7 @@ import json
 import os
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import NoReturn
 
 import yaml
@@ -83,10 +84,145 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_check)
 
 
+# --- train, evaluate, sweep ------------------------------------------------------------------
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from fgw_service.policy.train import train
+
+    scenario = load_scenario(args.config)
+    command = ["fgw-service", *sys.argv[1:]] if args.command_line is None else args.command_line
+    summary = train(
+        scenario,
+        args.out,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        n_envs=args.n_envs,
+        resume=args.resume,
+        progress=not args.quiet,
+        command=command,
+    )
+    print(
+        f"trained {summary['timesteps']} steps in {summary['wall_s']} s "
+        f"({summary['steps_per_s']} steps/s): {Path(args.out) / 'model.zip'}"
+    )
+    return 0
+
+
+def _add_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "train",
+        help="train a DQN positioning policy on a scenario",
+        description="Train a stable-baselines3 DQN on the scenario's env. DIR receives model.zip, "
+        "config.yaml, command.txt, summary.json, checkpoints/ and TensorBoard logs in tb/.",
+    )
+    p.add_argument("config", help="scenario YAML file")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--timesteps", type=_positive_int, help="total env steps (config's default)")
+    p.add_argument("--seed", type=_non_negative_int, help="training seed (config's default)")
+    p.add_argument("--n-envs", type=_positive_int, help="parallel envs (config's default)")
+    p.add_argument("--resume", action="store_true", help="continue from DIR's newest checkpoint")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--command-line", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    p.set_defaults(func=_cmd_train)
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from fgw_service.policy.evaluate import evaluate
+    from fgw_service.policy.shipped import shipped_policy
+    from fgw_service.policy.train import load_policy
+
+    scenario = load_scenario(args.config)
+    model, path = None, None
+    if not args.no_policy:
+        path = args.policy or shipped_policy(scenario.name)
+        model = load_policy(path)
+    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    metrics = evaluate(
+        scenario,
+        args.out,
+        model=model,
+        policy_path=None if path is None else str(path),
+        episodes=args.episodes,
+        seed=args.seed,
+        progress=say,
+    )
+    oracle_min = metrics["oracle"]["min_throughput_mbps"]
+    print(f"oracle cell {metrics['oracle']['cell_m']}: min throughput {oracle_min:.2f} Mbit/s")
+    for method, m in metrics["summary"].items():
+        t90 = m["seconds_to_90pct_oracle"]
+        print(
+            f"{method:>10}: last-20 s min throughput {m['last20s_min_throughput_mbps']:.2f} Mbit/s "
+            f"({m['last20s_min_throughput_mbps'] / oracle_min:.0%} of oracle), "
+            f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
+            f"flew {m['distance_flown_m']:.0f} m"
+        )
+    print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
+    return 0
+
+
+def _add_evaluate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "evaluate",
+        help="fly the policy and the paper's baselines against the oracle",
+        description="Evaluate a policy (default: the shipped one for the scenario) and the "
+        "scenario's baselines under the same seeds; write metrics.json and PNG figures to DIR.",
+    )
+    p.add_argument("config", help="scenario YAML file")
+    p.add_argument("--policy", metavar="MODEL", help="a model.zip from fgw-service train")
+    p.add_argument("--no-policy", action="store_true", help="evaluate the baselines only")
+    p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=_cmd_evaluate)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from fgw_service.policy.sweep import run_sweep
+
+    result = run_sweep(load_scenario(args.config), args.out, seed=args.seed)
+    print(f"swept {len(result['rows'])} positions: wrote {Path(args.out)}/sweep.csv and figures")
+    return 0
+
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="the paper's preliminary study: throughput and SNR along a sweep",
+        description="Move the FGW along the scenario's 'sweep' path (no agent) and draw "
+        "throughput and SNR per node, as the paper's Figs. 3-4.",
+    )
+    p.add_argument("config", help="scenario YAML file with a 'sweep' block")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="radio seed")
+    p.set_defaults(func=_cmd_sweep)
+
+
 # --- the parser -------------------------------------------------------------------------------
 def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
-    """Every subcommand that exists; a room's commands join when the room lands."""
-    return [_add_check]
+    """Every subcommand that exists."""
+    from fgw_service.radio.cli import register as add_radio
+
+    return [_add_check, add_radio, _add_train, _add_evaluate, _add_sweep]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -40,6 +40,8 @@ from pydantic import (
     model_validator,
 )
 
+from fgw_service.radio import defaults as rd
+
 __all__ = [
     "ConfigError",
     "Role",
@@ -53,6 +55,7 @@ __all__ = [
     "EpisodeSettings",
     "ObservationSettings",
     "TrafficSettings",
+    "SweepSettings",
     "RewardSettings",
     "DQNSettings",
     "TrainingSettings",
@@ -134,44 +137,32 @@ class Node(_Strict):
         return waypoints
 
 
-# Defaults are ns-3 3.44's for an 802.11n ad-hoc link (read off a running ns-3; attribute names
-# in the comments) and the paper's traffic (UDP 70 Mbit/s, 1400-byte packets).
+# Defaults are ns-3 3.44's for an 802.11n ad-hoc link (fgw_service/radio/defaults.py holds each
+# with the ns-3 attribute it comes from) and the paper's traffic (UDP 70 Mbit/s, 1400 bytes).
 class RadioSettings(_Strict):
     """Radio settings of a link; the top-level ``radio`` block holds the defaults of all links."""
 
     standard: Literal["802.11n"] = "802.11n"
-    # channel 1 of the 2.4 GHz band (ns3::WifiPhy::ChannelSettings "{1, 20, BAND_2_4GHZ, 0}")
-    channel_frequency_mhz: PositiveFloat = 2412.0
-    channel_width_mhz: Literal[20, 40] = 20
-    # 800 ns unless ns3::HtConfiguration::ShortGuardIntervalSupported
-    guard_interval_ns: Literal[400, 800] = 800
-    # ns3::WifiPhy::MaxSupportedTxSpatialStreams
-    spatial_streams: int = Field(1, ge=1, le=4)
-    # ns3::WifiPhy::TxPowerStart / TxPowerEnd
-    tx_power_dbm: float = Field(16.0206, ge=-30, le=40)
-    # ns3::WifiPhy::TxGain / RxGain
-    tx_gain_dbi: float = Field(0.0, ge=-20, le=40)
-    rx_gain_dbi: float = Field(0.0, ge=-20, le=40)
-    # ns3::WifiPhy::RxNoiseFigure
-    noise_figure_db: float = Field(7.0, ge=0, le=30)
-    # ns3::FriisPropagationLossModel::Frequency: its own attribute, not the channel's
-    friis_frequency_ghz: float = Field(5.15, gt=0.1, le=100)
-    # ns3::ThresholdPreambleDetectionModel::MinimumRssi; null disables the RSSI cliff
-    min_rssi_dbm: float | None = Field(-82.0, ge=-150, le=0)
-    # ns3::ThresholdPreambleDetectionModel::Threshold (SNR)
-    preamble_threshold_db: FiniteFloat = 4.0
+    channel_frequency_mhz: PositiveFloat = rd.CHANNEL_FREQUENCY_HZ / 1e6
+    channel_width_mhz: Literal[20, 40] = int(rd.CHANNEL_WIDTH_HZ / 1e6)
+    guard_interval_ns: Literal[400, 800] = round(rd.GUARD_INTERVAL_S * 1e9)
+    spatial_streams: Literal[1, 2] = rd.SPATIAL_STREAMS
+    tx_power_dbm: float = Field(rd.TX_POWER_DBM, ge=-30, le=40)
+    tx_gain_dbi: float = Field(rd.TX_GAIN_DB, ge=-20, le=40)
+    rx_gain_dbi: float = Field(rd.RX_GAIN_DB, ge=-20, le=40)
+    noise_figure_db: float = Field(rd.RX_NOISE_FIGURE_DB, ge=0, le=30)
+    # the Friis model's own frequency, not the channel's (ns-3: 5.15 GHz whatever the channel)
+    friis_frequency_ghz: float = Field(rd.FRIIS_FREQUENCY_HZ / 1e9, gt=0.1, le=100)
+    # preamble detection's RSSI floor; null disables preamble detection (no cliff)
+    min_rssi_dbm: float | None = Field(rd.PREAMBLE_MIN_RSSI_DBM, ge=-150, le=0)
+    preamble_threshold_db: FiniteFloat = rd.PREAMBLE_DETECTION_THRESHOLD_DB
     rate_manager: Literal["minstrel-ht", "ideal", "constant"] = "minstrel-ht"
     constant_mcs: int | None = Field(None, ge=0, le=15)
-    # ns-3 >= 3.37 uses ns3::TableBasedErrorRateModel for HT; "yans" is YansErrorRateModel
     error_model: Literal["table", "yans"] = "table"
-    offered_load_mbps: float = Field(70.0, ge=0, le=1000)
-    packet_bytes: int = Field(1400, ge=64, le=2304)
-    # ns3::WifiMac::BE_MaxAmpduSize
-    max_ampdu_bytes: int = Field(65535, ge=0, le=65535)
-    # ns-3's frame retry limit (ns3::WifiMac FrameRetryLimit / station manager)
-    retry_limit: int = Field(7, ge=1, le=32)
-    # ns3::WifiMacQueue::MaxSize "500p"
-    queue_packets: int = Field(500, ge=1, le=100_000)
+    offered_load_mbps: float = Field(rd.OFFERED_LOAD_MBPS, ge=0, le=1000)
+    packet_bytes: int = Field(rd.PACKET_BYTES, ge=64, le=2200)
+    max_ampdu_bytes: int = Field(rd.MAX_AMPDU_BYTES, ge=0, le=65535)
+    queue_packets: int = Field(rd.MAC_QUEUE_PACKETS, ge=1, le=100_000)
 
     @model_validator(mode="after")
     def _constant_needs_mcs(self) -> RadioSettings:
@@ -259,6 +250,16 @@ class TrafficSettings(_Strict):
     mode: Literal["per_link", "relayed"] = "per_link"
 
 
+class SweepSettings(_Strict):
+    """The paper's preliminary study: the FGW jumps ``step_m`` every ``dwell_s``, ``steps`` times,
+    starting at ``start_m`` (no agent, no flight dynamics)."""
+
+    start_m: list[FiniteFloat] = Field(min_length=2, max_length=2)
+    step_m: list[FiniteFloat] = Field(min_length=2, max_length=2)
+    steps: int = Field(ge=1, le=100_000)
+    dwell_s: PositiveFloat = 1.0
+
+
 class RewardSettings(_Strict):
     """The paper's balance reward: ``a + b - weight * |a - b|`` over SNR (dB) or throughput."""
 
@@ -308,6 +309,7 @@ class Scenario(_Strict):
     observation: ObservationSettings = ObservationSettings()
     reward: RewardSettings = RewardSettings()
     training: TrainingSettings = TrainingSettings()
+    sweep: SweepSettings | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -351,6 +353,12 @@ class Scenario(_Strict):
                         f"nodes[{i}] ({node.name}): position {p} lies outside the venue "
                         f"[0, {self.venue.width_m}] x [0, {self.venue.height_m}] m"
                     )
+        if self.sweep is not None:
+            sw = self.sweep
+            for k in (0, sw.steps - 1):
+                x, y = (sw.start_m[i] + k * sw.step_m[i] for i in (0, 1))
+                if not self.venue.contains(x, y):
+                    raise ValueError(f"sweep: position {k} ({x:g}, {y:g}) lies outside the venue")
         role_of = {n.name: n.role for n in self.nodes}
         for i, link in enumerate(self.links):
             for end in ("source", "sink"):

@@ -140,4 +140,3 @@ class ActionShim:
                 return ShimResult(old, MoveOutcome.HELD)
         self._cell = (i, j)
         return ShimResult(new, MoveOutcome.MOVED)
-

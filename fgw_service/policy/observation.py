@@ -139,4 +139,3 @@ class ObservationBuilder:
         """Both views at once: the normalised vector and the raw quantities."""
         raw = self.raw(fgw_xy_m, backhaul_xy_m, fap_xy_m, throughputs_mbps)
         return self.vector(raw), raw
-

@@ -1,0 +1,25 @@
+# The paper's moving-FAP scenario: symmetric links. The FAP hovers at (600, 600) for 20 s, flies
+# to (1000, 1000), then to (700, 300), and hovers there to the end, so the last 20 s (and more)
+# measure how well the FGW tracks it. Leg speeds: 566 m in 71 s and 762 m in 95 s, 8 m/s on
+# average, inside the FAP's 10 m/s limit (ArduPilot WPNAV_SPEED) with time to accelerate.
+name: moving_fap
+description: symmetric links; the FAP moves (600,600) -> (1000,1000) -> (700,300); FGW starts (400,400)
+venue: {width_m: 1000, height_m: 1000, altitude_m: 40}
+nodes:
+  - {name: backhaul, role: backhaul, position_m: [0, 0]}
+  - {name: fgw, role: fgw, position_m: [400, 400]}
+  - name: fap
+    role: fap
+    position_m: [600, 600]
+    waypoints:
+      - {t_s: 20, position_m: [600, 600]}
+      - {t_s: 91, position_m: [1000, 1000]}
+      - {t_s: 186, position_m: [700, 300]}
+radio:
+  min_rssi_dbm: null
+links:
+  - {source: backhaul, sink: fgw}
+  - {source: fgw, sink: fap}
+episode: {decision_interval_s: 1.0, step_m: 25, length_s: 230, random_start: true}
+observation: {include_throughput: true}
+reward: {kind: snr_balance, imbalance_weight: 2.0}

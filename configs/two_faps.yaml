@@ -1,0 +1,20 @@
+# The paper's two-FAP scenario: the Backhaul (0, 500) sends one flow to each FAP through the FGW,
+# so the Backhaul -> FGW link carries both flows; the reward balances the FAPs' throughputs.
+name: two_faps
+description: Backhaul (0,500); FAP1 (1000,1000), FAP2 (1000,0); FGW starts (25,25); relayed flows
+venue: {width_m: 1000, height_m: 1000, altitude_m: 40}
+nodes:
+  - {name: backhaul, role: backhaul, position_m: [0, 500]}
+  - {name: fgw, role: fgw, position_m: [25, 25]}
+  - {name: fap1, role: fap, position_m: [1000, 1000]}
+  - {name: fap2, role: fap, position_m: [1000, 0]}
+radio:
+  min_rssi_dbm: null
+links:
+  - {source: backhaul, sink: fgw}
+  - {source: fgw, sink: fap1}
+  - {source: fgw, sink: fap2}
+traffic: {mode: relayed}
+episode: {decision_interval_s: 1.0, step_m: 25, length_s: 120, random_start: true}
+observation: {include_throughput: false}
+reward: {kind: throughput_balance, imbalance_weight: 2.0}

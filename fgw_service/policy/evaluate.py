@@ -1,0 +1,240 @@
+"""Evaluation: fly the policy and the paper's baselines under the same seeds, against the oracle.
+
+``fgw-service evaluate CONFIG --out DIR`` writes ``DIR/metrics.json`` (schema in
+``docs/evaluation.md``) and PNG figures: ``trajectories.png`` (every method's FGW path on the
+venue with the nodes and the oracle cell) and ``throughput_<method>.png`` (each balanced node's
+throughput per second), as the paper's Figs. 5-7.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fgw_service.config import Scenario
+from fgw_service.policy.actions import Action
+from fgw_service.policy.baselines import Baseline
+from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.oracle import OracleResult, balanced_throughputs, oracle
+from fgw_service.policy.train import atomic_write_text
+from fgw_service.report import NodeMark, plot_series, plot_trajectories
+
+__all__ = ["run_episode", "evaluate", "scenario_baselines", "LAST_S", "TO_ORACLE_FRACTION"]
+
+#: the headline window: mean throughput over the last 20 s of an episode
+LAST_S = 20.0
+#: "seconds until 90 % of the oracle's throughput"
+TO_ORACLE_FRACTION = 0.9
+#: ... measured on a rolling mean of this many decisions, so one lucky second does not count
+ROLLING = 3
+
+Controller = Callable[[np.ndarray, dict[str, Any]], int]
+
+
+def scenario_baselines(scenario: Scenario) -> list[str]:
+    """The paper's baseline for a scenario: equal SNR (static FAP), midpoint (moving FAP),
+    centroid (two or more FAPs)."""
+    if len(scenario.faps) > 1:
+        return ["centroid"]
+    if scenario.faps[0].waypoints:
+        return ["midpoint"]
+    return ["equal_snr"]
+
+
+def policy_controller(model) -> Controller:
+    """A controller that asks a trained SB3 model for its greedy action."""
+
+    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
+        action, _ = model.predict(obs, deterministic=True)
+        return int(action)
+
+    return act
+
+
+def baseline_controller(baseline: Baseline) -> Controller:
+    """A controller that flies a geometric baseline."""
+
+    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
+        positions = {k: np.asarray(v) for k, v in info["positions_m"].items()}
+        return int(baseline.act(tuple(info["setpoint_m"]), positions))
+
+    return act
+
+
+def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[str, Any]:
+    """Fly one evaluation episode (fixed start) and record it second by second."""
+    env = PositioningEnv(scenario, random_start=False)
+    obs, info = env.reset(seed=seed)
+    assert env.world is not None
+    info = {**info, "positions_m": {k: v.tolist() for k, v in env.world.positions_m().items()}}
+    s = scenario
+    times, fgw_path, setpoints, actions, per_node = [], [], [], [], []
+    link_tput, snrs, rewards = [], [], []
+    flown = 0.0
+    done = False
+    while not done:
+        action = controller(obs, info)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        flown += info["fgw_flown_m"]
+        times.append(info["time_s"])
+        fgw_path.append(info["positions_m"][s.fgw.name][:2])
+        setpoints.append(info["setpoint_m"])
+        actions.append(Action(int(action)).name)
+        node_t = balanced_throughputs(
+            s, info["link_throughputs_mbps"], info["fap_throughputs_mbps"]
+        )
+        per_node.append(node_t)
+        link_tput.append(info["link_throughputs_mbps"])
+        snrs.append(info["receiver_snrs_db"])
+        rewards.append(reward)
+    env.close()
+    nodes = list(per_node[0])
+    series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
+    decision_s = s.episode.decision_interval_s
+    last = max(1, int(round(LAST_S / decision_s)))
+    last_mean = {n: float(np.mean(series[n][-last:])) for n in nodes}
+    final = info["positions_m"]
+    fgw_final = np.asarray(final[s.fgw.name][:2])
+    distances = {
+        name: float(np.linalg.norm(fgw_final - np.asarray(p[:2])))
+        for name, p in final.items()
+        if name != s.fgw.name
+    }
+    return {
+        "seed": seed,
+        "final_position_m": [float(v) for v in fgw_final],
+        "final_distances_m": distances,
+        "time_s": times,
+        "throughput_mbps": series,
+        "last20s_throughput_mbps": last_mean,
+        "last20s_min_throughput_mbps": min(last_mean.values()),
+        "min_throughput_mbps": [min(p.values()) for p in per_node],
+        "distance_flown_m": round(flown, 2),
+        "fgw_path_m": [[round(float(v), 2) for v in p] for p in fgw_path],
+        "setpoints_m": setpoints,
+        "actions": actions,
+        "link_throughputs_mbps": link_tput,
+        "receiver_snrs_db": snrs,
+        "rewards": rewards,
+    }
+
+
+def seconds_to_fraction(
+    min_series: Sequence[float], times: Sequence[float], target_mbps: float
+) -> float | None:
+    """The first time the rolling mean of the minimum throughput reaches ``target_mbps``."""
+    values = np.asarray(min_series, dtype=float)
+    for i in range(len(values)):
+        lo = max(0, i - ROLLING + 1)
+        if values[lo : i + 1].mean() >= target_mbps:
+            return float(times[i])
+    return None
+
+
+def evaluate(
+    scenario: Scenario,
+    out_dir: str | Path,
+    model=None,
+    policy_path: str | None = None,
+    episodes: int = 1,
+    seed: int = 0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Evaluate the policy (if given) and the scenario's baselines; write metrics and figures."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda _msg: None)
+    say("oracle: searching the grid")
+    best: OracleResult = oracle(scenario, seed=seed)
+    target = TO_ORACLE_FRACTION * best.min_throughput_mbps
+    methods: dict[str, Controller] = {}
+    if model is not None:
+        methods["policy"] = policy_controller(model)
+    for name in scenario_baselines(scenario):
+        methods[name] = baseline_controller(Baseline(name, scenario))
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for method, controller in methods.items():
+        runs[method] = []
+        for k in range(episodes):
+            say(f"{method}: episode {k + 1}/{episodes}")
+            run = run_episode(scenario, controller, seed=seed + k)
+            run["seconds_to_90pct_oracle"] = seconds_to_fraction(
+                run["min_throughput_mbps"], run["time_s"], target
+            )
+            run["last20s_fraction_of_oracle"] = (
+                run["last20s_min_throughput_mbps"] / best.min_throughput_mbps
+                if best.min_throughput_mbps > 0
+                else math.nan
+            )
+            runs[method].append(run)
+    summary = {
+        method: {
+            "last20s_min_throughput_mbps": float(
+                np.mean([r["last20s_min_throughput_mbps"] for r in rs])
+            ),
+            "seconds_to_90pct_oracle": _mean_or_none([r["seconds_to_90pct_oracle"] for r in rs]),
+            "distance_flown_m": float(np.mean([r["distance_flown_m"] for r in rs])),
+        }
+        for method, rs in runs.items()
+    }
+    metrics = {
+        "scenario": scenario.name,
+        "episodes": episodes,
+        "seeds": [seed + k for k in range(episodes)],
+        "policy": policy_path,
+        "oracle": best.as_dict(),
+        "summary": summary,
+        "runs": runs,
+    }
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1) + "\n")
+    _figures(scenario, out, best, runs)
+    return metrics
+
+
+def _mean_or_none(values: list[float | None]) -> float | None:
+    got = [v for v in values if v is not None]
+    return float(np.mean(got)) if len(got) == len(values) else None
+
+
+def _figures(
+    scenario: Scenario, out: Path, best: OracleResult, runs: dict[str, list[dict]]
+) -> None:
+    s = scenario
+    marks = [NodeMark(s.backhaul.name, tuple(s.backhaul.position_m[:2]), "backhaul")]
+    for fap in s.faps:
+        p = fap.waypoints[-1].position_m if fap.waypoints else fap.position_m
+        marks.append(NodeMark(fap.name, (p[0], p[1]), "fap"))
+    marks.append(NodeMark("oracle", best.cell_m, "oracle"))
+    tracks = {m: np.asarray(rs[0]["fgw_path_m"]) for m, rs in runs.items()}
+    for fap in s.faps:
+        if fap.waypoints:
+            tracks[f"{fap.name} (waypoints)"] = np.asarray(
+                [fap.position_m[:2]] + [w.position_m[:2] for w in fap.waypoints]
+            )
+    plot_trajectories(
+        out / "trajectories.png",
+        s.venue.width_m,
+        s.venue.height_m,
+        tracks,
+        marks,
+        title=f"{s.name}: FGW trajectories",
+    )
+    for method, rs in runs.items():
+        run = rs[0]
+        plot_series(
+            out / f"throughput_{method}.png",
+            run["time_s"],
+            run["throughput_mbps"],
+            "time (s)",
+            "throughput (Mbit/s)",
+            title=f"{s.name}: {method}",
+            hlines={"oracle min": best.min_throughput_mbps},
+        )

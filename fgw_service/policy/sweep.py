@@ -1,0 +1,86 @@
+"""The paper's preliminary study: the FGW swept along the Backhaul-FAP diagonal, no agent.
+
+The FGW starts at ``sweep.start_m`` and every ``sweep.dwell_s`` jumps by ``sweep.step_m`` (the
+paper: from (25, 25) to (975, 975), 25 m on x and y every second) while each link carries its
+saturated flow; the links keep their state (Minstrel-HT's memory) from one position to the next,
+so the figures show the lag the paper's Figs. 3-4 show: throughput per node and SNR per node
+along the way.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fgw_service.config import Scenario
+from fgw_service.policy.train import atomic_write_text
+from fgw_service.report import plot_series
+from fgw_service.world import make_link
+
+__all__ = ["run_sweep"]
+
+SAMPLE_S = 0.1
+
+
+def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[str, Any]:
+    """Run the sweep; write ``sweep.csv``, ``sweep.json`` and the two figures into ``out_dir``."""
+    sw = scenario.sweep
+    if sw is None:
+        raise ValueError(f"scenario {scenario.name!r} has no 'sweep' block to run")
+    s = scenario
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
+    peers = []
+    for link in s.links:
+        peer = link.source if link.sink == s.fgw.name else link.sink
+        node = next(n for n in s.nodes if n.name == peer)
+        peers.append(np.asarray(s.position3_m(node), dtype=float))
+    z = s.venue.altitude_m
+    start = np.array([sw.start_m[0], sw.start_m[1], z], dtype=float)
+    step = np.array([sw.step_m[0], sw.step_m[1], 0.0], dtype=float)
+    n_samples = max(1, int(round(sw.dwell_s / SAMPLE_S)))
+    receivers = [link.sink for link in s.links]
+    rows = []
+    for k in range(sw.steps):
+        fgw = start + k * step
+        row: dict[str, Any] = {"t_s": round((k + 1) * sw.dwell_s, 6), "x_m": fgw[0], "y_m": fgw[1]}
+        for link, peer, rx in zip(links, peers, receivers, strict=True):
+            d = float(np.linalg.norm(fgw - peer))
+            rep = link.advance(np.full(n_samples, d), SAMPLE_S)
+            row[f"{rx}_distance_m"] = round(d, 3)
+            row[f"{rx}_throughput_mbps"] = round(rep.throughput_mbps, 4)
+            row[f"{rx}_snr_db"] = round(rep.mean_snr_db, 3)
+            row[f"{rx}_mcs"] = rep.dominant_mcs
+        rows.append(row)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / "sweep.csv", buf.getvalue())
+    t = [r["t_s"] for r in rows]
+    plot_series(
+        out / "sweep_throughput.png",
+        t,
+        {rx: [r[f"{rx}_throughput_mbps"] for r in rows] for rx in receivers},
+        "time (s)",
+        "throughput (Mbit/s)",
+        title=f"{s.name}: throughput per node along the sweep",
+    )
+    plot_series(
+        out / "sweep_snr.png",
+        t,
+        {rx: [r[f"{rx}_snr_db"] for r in rows] for rx in receivers},
+        "time (s)",
+        "SNR (dB)",
+        title=f"{s.name}: SNR per node along the sweep",
+    )
+    result = {"scenario": s.name, "seed": seed, "rows": rows}
+    atomic_write_text(out / "sweep.json", json.dumps(result, indent=1) + "\n")
+    return result

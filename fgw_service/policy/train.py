@@ -1,0 +1,242 @@
+"""DQN training on the positioning env with stable-baselines3.
+
+``fgw-service train CONFIG --out DIR`` writes into DIR:
+
+* ``model.zip``: the final policy (load with :func:`load_policy`);
+* ``config.yaml``: the exact scenario trained on, every default filled in;
+* ``command.txt``: the command line that made it;
+* ``summary.json``: timesteps, wall time, hyperparameters, versions, episode rewards;
+* ``checkpoints/``: periodic ``step_<N>.zip`` models and the replay buffer, written atomically
+  (a temporary file renamed into place), which ``--resume`` continues from;
+* ``tb/``: TensorBoard logs.
+
+Every DQN hyperparameter comes from the scenario's ``training.dqn`` block, none from SB3's
+defaults (they changed between releases).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import re
+import shlex
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from fgw_service import __version__
+from fgw_service.config import Scenario
+
+__all__ = ["TrainResult", "train", "load_policy", "atomic_write_text"]
+
+_CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _atomic_save(save, path: Path) -> None:
+    """Call ``save(tmp_path)`` then rename onto ``path`` (SB3 appends nothing to .zip/.pkl)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+class TrainResult(dict):
+    """The training summary (also written to ``summary.json``)."""
+
+
+def _make_env(scenario: Scenario, seed: int):
+    def _init():
+        from gymnasium.wrappers import RecordEpisodeStatistics
+
+        from fgw_service.policy.env import PositioningEnv
+
+        env = RecordEpisodeStatistics(PositioningEnv(scenario, random_start=True))
+        env.reset(seed=seed)
+        return env
+
+    return _init
+
+
+def _latest_checkpoint(directory: Path) -> tuple[int, Path] | None:
+    found = [
+        (int(m.group(1)), p)
+        for p in directory.glob("step_*.zip")
+        if (m := _CHECKPOINT.match(p.name))
+    ]
+    return max(found) if found else None
+
+
+def train(
+    scenario: Scenario,
+    out_dir: str | Path,
+    timesteps: int | None = None,
+    seed: int | None = None,
+    n_envs: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    command: Sequence[str] | None = None,
+) -> TrainResult:
+    """Train a DQN policy on ``scenario``; see the module docstring for what DIR receives."""
+    import torch
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    t = scenario.training
+    timesteps = t.timesteps if timesteps is None else int(timesteps)
+    seed = t.seed if seed is None else int(seed)
+    n_envs = t.n_envs if n_envs is None else int(n_envs)
+    for name, value, low in (("timesteps", timesteps, 1), ("n_envs", n_envs, 1), ("seed", seed, 0)):
+        if value < low:
+            raise ValueError(f"{name} must be >= {low}, got {value}")
+    out = Path(out_dir)
+    ckpt_dir = out / "checkpoints"
+    if (out / "model.zip").exists() and not resume:
+        raise ValueError(
+            f"--out {out}: already holds a trained model.zip; use --resume or a new DIR"
+        )
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(
+        out / "config.yaml", yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False)
+    )
+    cmd = list(command) if command is not None else sys.argv
+    atomic_write_text(out / "command.txt", shlex.join(cmd) + "\n")
+
+    torch.set_num_threads(1)  # a tiny MLP: threads only contend with the env workers
+    fns = [_make_env(scenario, seed + i) for i in range(n_envs)]
+    venv = SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns)
+    dqn = t.dqn
+    latest = _latest_checkpoint(ckpt_dir) if resume else None
+    if latest is not None:
+        model = DQN.load(latest[1], env=venv, device="cpu")
+        buffer = ckpt_dir / "replay_buffer.pkl"
+        if buffer.exists():
+            model.load_replay_buffer(buffer)
+    else:
+        model = DQN(
+            "MlpPolicy",
+            venv,
+            learning_rate=dqn.learning_rate,
+            buffer_size=dqn.buffer_size,
+            learning_starts=dqn.learning_starts,
+            batch_size=dqn.batch_size,
+            gamma=dqn.gamma,
+            train_freq=dqn.train_freq,
+            gradient_steps=dqn.gradient_steps,
+            target_update_interval=dqn.target_update_interval,
+            exploration_fraction=dqn.exploration_fraction,
+            exploration_initial_eps=dqn.exploration_initial_eps,
+            exploration_final_eps=dqn.exploration_final_eps,
+            policy_kwargs={"net_arch": list(dqn.net_arch)},
+            tensorboard_log=str(out / "tb"),
+            seed=seed,
+            device="cpu",
+            verbose=0,
+        )
+
+    episode_rewards: list[float] = []
+
+    class _Checkpoints(BaseCallback):
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", []):
+                if "episode" in info:
+                    episode_rewards.append(float(info["episode"]["r"]))
+            if self.num_timesteps % t.checkpoint_every_steps < n_envs:
+                step = self.num_timesteps
+                _atomic_save(self.model.save, ckpt_dir / f"step_{step}.zip")
+                _atomic_save(self.model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+            return True
+
+    done_before = model.num_timesteps
+    remaining = max(0, timesteps - done_before)
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        model.learn(
+            total_timesteps=remaining,
+            callback=_Checkpoints(),
+            progress_bar=progress,
+            reset_num_timesteps=latest is None,
+            tb_log_name="dqn",
+        )
+    except KeyboardInterrupt:
+        interrupted = True
+    wall_s = time.perf_counter() - started
+    # the newest checkpoint is always the latest state, so --resume continues from it
+    _atomic_save(model.save, ckpt_dir / f"step_{model.num_timesteps}.zip")
+    _atomic_save(model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+    if not interrupted:
+        _atomic_save(model.save, out / "model.zip")
+    venv.close()
+    summary = TrainResult(
+        scenario=scenario.name,
+        timesteps=int(model.num_timesteps),
+        timesteps_this_run=int(model.num_timesteps - done_before),
+        interrupted=interrupted,
+        wall_s=round(wall_s, 1),
+        steps_per_s=round((model.num_timesteps - done_before) / wall_s, 1) if wall_s > 0 else None,
+        seed=seed,
+        n_envs=n_envs,
+        resumed_from=None if latest is None else latest[1].name,
+        dqn=dqn.model_dump(),
+        episodes=len(episode_rewards),
+        last_episode_rewards=episode_rewards[-10:],
+        command=shlex.join(cmd),
+        versions=_versions(),
+    )
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if interrupted:
+        raise KeyboardInterrupt
+    return summary
+
+
+def _versions() -> dict[str, Any]:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    return {
+        "fgw-service": __version__,
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "stable-baselines3": stable_baselines3.__version__,
+        "gymnasium": gymnasium.__version__,
+    }
+
+
+def load_policy(path: str | Path):
+    """Load a trained DQN for inference on the CPU; ValueError naming the path if it cannot."""
+    from stable_baselines3 import DQN
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"policy {path}: no such file")
+    try:
+        return DQN.load(path, device="cpu")
+    except Exception as exc:  # a corrupt or foreign zip: say so, in one line
+        raise ValueError(
+            f"policy {path}: cannot load a DQN model ({type(exc).__name__}: {exc})"
+        ) from None
