@@ -29,6 +29,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from fgw_service.flight import Fleet, Multirotor, Venue  # noqa: E402
 
 
+def _ground_height(sim_rate_hz: float) -> float:
+    """Height of the centre of gravity after 20 s resting on the skids (0.146 m when stable)."""
+    v = Multirotor(start_m=(10.0, 10.0, 0.0), airborne=False, sim_rate_hz=sim_rate_hz)
+    v.arm()
+    v.takeoff(20.0)
+    v.advance(20.0)
+    v.land()
+    for _ in range(100):
+        v.advance(1.0)
+        if v.landed:
+            break
+    return float(v.state.position_m[2]) if v.landed else float("nan")
+
+
 def _manoeuvre(sim_rate_hz: float, control_rate_hz: float) -> dict[str, float | bool]:
     """A 25 m step, then a 200 m leg; positions every 0.05 s, plus the step's figures."""
     v = Multirotor(
@@ -74,17 +88,20 @@ def _manoeuvre(sim_rate_hz: float, control_rate_hz: float) -> dict[str, float | 
 def _speed_single(seconds: float) -> dict[str, float]:
     rng = np.random.default_rng(1)
     v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     v.advance(seconds)
     hover = seconds / (time.perf_counter() - t0)
-    t0 = time.perf_counter()
+    hover_cpu = seconds / max(time.process_time() - c0, 1e-9)
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(int(seconds)):
         x, y, _z = v.position_m()
         dx, dy = [(25, 0), (-25, 0), (0, 25), (0, -25), (0, 0)][int(rng.integers(5))]
         v.set_position_target((x + dx, y + dy, 40.0))
         v.advance(1.0)
     moving = seconds / (time.perf_counter() - t0)
-    return {"hover_x_realtime": hover, "moving_x_realtime": moving}
+    moving_cpu = seconds / max(time.process_time() - c0, 1e-9)
+    return {"hover_x_realtime": hover, "moving_x_realtime": moving,
+            "hover_x_cpu": hover_cpu, "moving_x_cpu": moving_cpu}
 
 
 def _speed_fleet(seconds: float) -> float:
@@ -126,9 +143,10 @@ def main() -> None:
     ref = _manoeuvre(480.0, 40.0)
     rates = {}
     print(f"{'sim Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
-          f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}")
+          f"{'tilt deg':>9} {'speed m/s':>10} {'landed CG m':>12} {'x real':>8}")
     for hz in (40.0, 80.0, 120.0, 240.0, 480.0):
         r = _manoeuvre(hz, 40.0)
+        ground = _ground_height(hz)
         dev = float(np.max(np.linalg.norm(r["track"] - ref["track"], axis=1)))
         if not np.isfinite(dev):
             dev = float("inf")
@@ -139,22 +157,24 @@ def main() -> None:
             "max_tilt_deg": r["max_tilt_deg"],
             "max_speed_mps": r["max_speed_mps"],
             "diverged": r["diverged"],
+            "landed_cg_height_m": ground,
             "x_realtime": r["x_realtime"],
         }
         print(f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
-              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}"
+              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {ground:12.3f} "
+              f"{r['x_realtime']:8.0f}"
               + ("  DIVERGED" if r["diverged"] else ""))
 
-    print("\nControl (Python position loop) rate, JSBSim at 120 Hz; reference: control at 120 Hz")
-    ctrl_ref = _manoeuvre(120.0, 120.0)
+    print("\nControl (Python position loop) rate, JSBSim at 80 Hz; reference: control at 80 Hz")
+    ctrl_ref = _manoeuvre(80.0, 80.0)
     print(f"{'ctrl Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
           f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}")
     controls = {}
-    for hz in (10.0, 20.0, 40.0, 60.0, 120.0):
-        r = _manoeuvre(120.0, hz)
+    for hz in (10.0, 20.0, 40.0, 80.0):
+        r = _manoeuvre(80.0, hz)
         dev = float(np.max(np.linalg.norm(r["track"] - ctrl_ref["track"], axis=1)))
         controls[str(int(hz))] = {
-            "max_dev_from_120hz_control_m": dev,
+            "max_dev_from_80hz_control_m": dev,
             "settle_s": r["settle_s"],
             "overshoot_m": r["overshoot_m"],
             "max_tilt_deg": r["max_tilt_deg"],
@@ -167,19 +187,23 @@ def main() -> None:
     single = _speed_single(seconds)
     fleet = _speed_fleet(seconds / 3.0)
     reset = _reset_cost(200)
-    print("\nSpeed at the defaults (JSBSim 120 Hz, control 40 Hz), simulated s per wall s")
-    print(f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x")
-    print(f"  one vehicle, a 25 m setpoint each 1 s:  {single['moving_x_realtime']:8.0f} x")
+    print("\nSpeed at the defaults (JSBSim 80 Hz, control 40 Hz), simulated s per wall s")
+    print(f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x"
+          f"  ({single['hover_x_cpu']:.0f} x per CPU second)")
+    print(f"  one vehicle, a 25 m setpoint each 1 s:  {single['moving_x_realtime']:8.0f} x"
+          f"  ({single['moving_x_cpu']:.0f} x per CPU second)")
     print(f"  3-vehicle fleet, sampled every 0.1 s:   {fleet:8.0f} x (fleet),"
           f" {3 * fleet:8.0f} x per vehicle")
     print(f"  reset: {reset['reset_ms']:.3f} ms; new vehicle (XML load): "
           f"{reset['new_vehicle_ms']:.2f} ms ({reset['new_vehicle_ms'] / reset['reset_ms']:.0f}x)")
     figures = {
         "benchmark": "flight",
-        "sim_rate_hz": 120.0,
+        "sim_rate_hz": 80.0,
         "control_rate_hz": 40.0,
         "hover_x_realtime": single["hover_x_realtime"],
         "moving_x_realtime": single["moving_x_realtime"],
+        "hover_x_cpu": single["hover_x_cpu"],
+        "moving_x_cpu": single["moving_x_cpu"],
         "fleet3_x_realtime": fleet,
         "fleet3_per_vehicle_x_realtime": 3 * fleet,
         "reset_ms": reset["reset_ms"],

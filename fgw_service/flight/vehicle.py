@@ -202,7 +202,7 @@ class Multirotor:
         seed: int | np.random.Generator | None = None,
         home: GeoFrame | None = None,
         gains: ControllerGains | None = None,
-        sim_rate_hz: float = 120.0,
+        sim_rate_hz: float = 80.0,
         control_rate_hz: float = 40.0,
         heading_deg: float = 0.0,
     ) -> None:
@@ -236,7 +236,8 @@ class Multirotor:
         self._dt_sim = 1.0 / sim_rate_hz
         self._dt_ctrl = self._dt_sim * self._steps_per_control
         self._bounds = _Bounds(self.venue, out_of_venue)
-        self._path_accel_cap = 0.8 * 9.80665 * math.tan(math.radians(self.limits.max_tilt_deg))
+        self._tan_tilt = math.tan(math.radians(self.limits.max_tilt_deg))
+        self._path_accel_cap = 0.8 * 9.80665 * self._tan_tilt
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -687,7 +688,7 @@ class Multirotor:
         grav = self._gravity_mps2
         up = grav + acz
         up = min(max(up, 0.3 * grav), 0.9 * _THRUST_MAX_N / _MASS_KG)
-        ah_max = up * math.tan(math.radians(lim.max_tilt_deg))
+        ah_max = up * self._tan_tilt
         ah = math.hypot(acx, acy)
         saturated = ah > ah_max
         if saturated:

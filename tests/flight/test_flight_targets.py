@@ -76,7 +76,7 @@ def test_600_s_of_random_setpoints_across_the_venue() -> None:
     limits = FlightLimits()
     v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, limits=limits)
     worst_agl, worst_tilt, worst_speed = math.inf, 0.0, 0.0
-    for k in range(60):
+    for _ in range(60):
         target = (rng.uniform(0, 1000), rng.uniform(0, 1000), 40.0)
         v.set_position_target(target)
         rec = _fly(v, 10.0, dt=0.1)
