@@ -1,0 +1,55 @@
+"""The model against the committed ns-3 3.44 reference runs (no ns-3 needed).
+
+Targets (issue 3, item 7):
+
+* static curves, 25 m to the edge of coverage: the model's mean throughput within
+  max(10 %, 1.5 Mbit/s) of ns-3's at every distance, for each committed transmit power,
+  propagation frequency and preamble-detection setting (Minstrel-HT; also the error models);
+* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's.
+
+Each reference file's ``#`` header gives the settings it ran with; the model runs the same.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fgw_service.radio.calibration import (
+    STEP_TIME_FACTOR,
+    compare_curve,
+    compare_step,
+    find_references,
+    tolerance_mbps,
+)
+
+DATA = Path(__file__).resolve().parent.parent / "data" / "ns3"
+REFS = find_references(DATA)
+# ns-3's IdealWifiManager picks the fastest MCS whose SNR threshold (BER 1e-6) is met, which is
+# not the same rule as our `ideal` (best expected goodput); those curves are compared in
+# docs/radio.md but not held to the target.
+CURVES = [r for r in REFS if r.kind == "curve" and r.rate_manager == "minstrel-ht"]
+STEPS = [r for r in REFS if r.kind == "step" and r.rate_manager == "minstrel-ht"]
+
+
+def test_reference_data_present():
+    assert CURVES, f"no ns-3 curve references under {DATA}"
+
+
+@pytest.mark.parametrize("ref", CURVES, ids=[r.path.stem for r in CURVES])
+def test_static_curve_within_target(ref):
+    ag = compare_curve(ref)
+    assert len(ag.distances_m) >= 3
+    bad = [(dd, round(n, 2), round(m, 2), round(tolerance_mbps(n), 2))
+           for dd, n, m in zip(ag.distances_m, ag.ns3_mbps, ag.model_mbps, strict=True)
+           if abs(m - n) > tolerance_mbps(n)]
+    assert not bad, f"{ref.path.name}: (distance, ns-3, model, tolerance) outside target: {bad}"
+
+
+@pytest.mark.parametrize("ref", STEPS, ids=[r.path.stem for r in STEPS])
+def test_step_response_time_within_factor(ref):
+    st = compare_step(ref)
+    assert st.ok, (f"{ref.path.name}: time to 90 % ns-3 {st.ns3_time_s:.2f} s, model "
+                   f"{st.model_time_s:.2f} s (ratio {st.ratio:.2f}, target x{STEP_TIME_FACTOR})")
+    assert abs(st.model_level_mbps - st.ns3_level_mbps) <= tolerance_mbps(st.ns3_level_mbps)
