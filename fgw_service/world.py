@@ -124,21 +124,9 @@ class World:
         venue = scenario.venue
         self.home = GeoFrame.from_home(venue.home)
         self.uavs: list[Node] = [scenario.fgw, *scenario.faps]
-        limits = flight_limits(scenario)
-        self.vehicles: list[Multirotor] = [
-            Multirotor(
-                name=node.name,
-                start_m=scenario.position3_m(node),
-                limits=limits,
-                airborne=airborne,
-                venue=Venue.from_settings(venue),
-                out_of_venue=scenario.flight.out_of_venue,
-                wind=scenario.flight.wind,
-                home=self.home,
-            )
-            for node in self.uavs
-        ]
-        self.fleet = Fleet(self.vehicles)
+        self._limits = flight_limits(scenario)
+        self.vehicles: list[Multirotor] = []
+        self.fleet: Fleet | None = None
         self._backhaul_m = np.asarray(scenario.position3_m(scenario.backhaul), dtype=float)
         names = [n.name for n in self.uavs]
         self._ends = [(_index(names, s.source), _index(names, s.sink)) for s in scenario.links]
@@ -155,11 +143,24 @@ class World:
         clock at 0, and fresh links whose rate managers know nothing yet."""
         s = self.scenario
         rng = np.random.default_rng(seed)
-        for node, vehicle in zip(self.uavs, self.vehicles, strict=True):
+        # Fresh JSBSim models every episode (2-3 ms each): a re-initialised model keeps traces of
+        # its past (1e-9 m), and the same seed must give the same bytes whatever came before.
+        self.vehicles = []
+        for node in self.uavs:
             start = s.position3_m(node)
             if node is s.fgw and fgw_start_m is not None:
                 start = (float(fgw_start_m[0]), float(fgw_start_m[1]), start[2])
-            vehicle.reset(start_m=start, airborne=airborne, seed=int(rng.integers(2**31)))
+            vehicle = Multirotor(
+                name=node.name,
+                start_m=start,
+                limits=self._limits,
+                airborne=airborne,
+                venue=Venue.from_settings(s.venue),
+                out_of_venue=s.flight.out_of_venue,
+                wind=s.flight.wind,
+                seed=int(rng.integers(2**31)),
+                home=self.home,
+            )
             if node.waypoints and airborne:
                 vehicle.follow(
                     [
@@ -167,6 +168,8 @@ class World:
                         for w in node.waypoints
                     ]
                 )
+            self.vehicles.append(vehicle)
+        self.fleet = Fleet(self.vehicles)
         self.links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
 
     @property
