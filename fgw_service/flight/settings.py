@@ -90,6 +90,11 @@ class ControllerGains:
         leash_m: the planned path may lead the vehicle by at most this much (a leash, as
             ArduPilot's position controller keeps), so that it cannot run away in wind.
         leash_z_m: the same, vertically.
+        lean_lag_s: time constant of the airframe's acceleration response: the attitude loop
+            (90 % of a roll step in 0.29 s, about 0.125 s as a first-order lag) plus the rotors
+            (0.03 s) and the control sampling. The horizontal loops track the path passed
+            through this lag, so they do not integrate the lag as an error and then overshoot
+            the speed limit; 0.2 s was chosen by a sweep (docs/flight.md).
     """
 
     pos_xy_p: float = 1.0
@@ -103,6 +108,7 @@ class ControllerGains:
     path_pos_p: float = 2.0
     leash_m: float = 10.0
     leash_z_m: float = 2.0
+    lean_lag_s: float = 0.2
 
     def __post_init__(self) -> None:
         _check_positive(self, tuple(f.name for f in fields(self)))

@@ -224,7 +224,7 @@ class Multirotor:
                 f"control_rate_hz ({control_rate_hz:g}) must divide sim_rate_hz ({sim_rate_hz:g})"
             )
         self.name = name
-        self.limits = limits or FlightLimits()
+        self._limits = limits or FlightLimits()
         self.gains = gains or ControllerGains()
         self.venue = Venue.from_settings(venue) if venue is not None else None
         self.out_of_venue: OutOfVenue = out_of_venue
@@ -236,8 +236,8 @@ class Multirotor:
         self._dt_sim = 1.0 / sim_rate_hz
         self._dt_ctrl = self._dt_sim * self._steps_per_control
         self._bounds = _Bounds(self.venue, out_of_venue)
-        self._tan_tilt = math.tan(math.radians(self.limits.max_tilt_deg))
-        self._path_accel_cap = 0.8 * 9.80665 * self._tan_tilt
+        self.limits = self._limits  # derived caps (see the setter)
+        self._lag_alpha = 1.0 - math.exp(-self._dt_ctrl / self.gains.lean_lag_s)
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -305,6 +305,7 @@ class Multirotor:
         self._ix = self._iy = self._iz = 0.0
         self._pr = [x, y, z]
         self._vr = [0.0, 0.0, 0.0]
+        self._lagged = [x, y, 0.0, 0.0]  # the path through the lean lag: x, y, vx, vy
         self._target = [x, y, z]
         self._target_v = [0.0, 0.0, 0.0]
         self._vel_cmd_time_s = 0.0
@@ -353,6 +354,28 @@ class Multirotor:
             fdm["atmosphere/turb-type"] = 0
 
     # ------------------------------------------------------------------ commands
+
+    @property
+    def limits(self) -> FlightLimits:
+        """The autopilot limits in force; assign a new FlightLimits to change them in flight."""
+        return self._limits
+
+    @limits.setter
+    def limits(self, limits: FlightLimits) -> None:
+        if not isinstance(limits, FlightLimits):
+            raise TypeError(f"limits must be a FlightLimits, got {type(limits).__name__}")
+        self._limits = limits
+        self._tan_tilt = math.tan(math.radians(limits.max_tilt_deg))
+        self._path_accel_cap = 0.8 * 9.80665 * self._tan_tilt
+
+    def set_heading_target(self, heading_deg: float) -> None:
+        """Turn to and hold ``heading_deg`` (clockwise from north) at the yaw-rate limit."""
+        if isinstance(heading_deg, bool) or not isinstance(heading_deg, int | float):
+            raise TypeError(f"heading_deg must be a number, got {heading_deg!r}")
+        if not math.isfinite(heading_deg):
+            raise ValueError(f"heading_deg must be finite, got {heading_deg!r}")
+        self._heading_deg = float(heading_deg)
+        self._heading_rad = math.radians(heading_deg)
 
     @property
     def armed(self) -> bool:
@@ -536,6 +559,7 @@ class Multirotor:
     def _reset_controller(self, x: float, y: float, z: float) -> None:
         self._pr = [x, y, z]
         self._vr = [0.0, 0.0, 0.0]
+        self._lagged = [x, y, 0.0, 0.0]
         self._ix = self._iy = self._iz = 0.0
 
     def _update_follow_target(self) -> None:
@@ -669,9 +693,18 @@ class Multirotor:
                     vr[i] = 0.0
 
         # --- tracking: position P -> velocity PI -> acceleration ---------------------------
-        # (the velocity demand itself respects the speed, climb and descent limits)
-        vcx = vr[0] + g.pos_xy_p * (pr[0] - x)
-        vcy = vr[1] + g.pos_xy_p * (pr[1] - y)
+        # Horizontally the path's acceleration is fed forward and the vehicle is compared with
+        # the path passed through the lean lag (what an ideal airframe, fed that acceleration,
+        # flies), so the loops do not mistake the lag for an error, integrate it and overshoot;
+        # the velocity demand itself respects the speed, climb and descent limits.
+        m = self._lagged
+        al = self._lag_alpha
+        m[0] += al * (pr[0] - m[0])
+        m[1] += al * (pr[1] - m[1])
+        m[2] += al * (vr[0] - m[2])
+        m[3] += al * (vr[1] - m[3])
+        vcx = m[2] + g.pos_xy_p * (m[0] - x)
+        vcy = m[3] + g.pos_xy_p * (m[1] - y)
         vc = math.hypot(vcx, vcy)
         if vc > lim.max_speed_mps:
             vcx *= lim.max_speed_mps / vc

@@ -273,3 +273,22 @@ def test_settings_read_from_the_project_config() -> None:
     assert not wind.enabled
     home = GeoFrame.from_home(config.Venue().home)
     assert home.lat_deg == pytest.approx(41.178)
+
+
+def test_limits_can_change_in_flight_and_heading_can_be_set(venue) -> None:
+    v = Multirotor(start_m=(100.0, 500.0, 40.0), venue=venue)
+    v.limits = FlightLimits(max_speed_mps=4.0)
+    v.set_position_target((200.0, 500.0, 40.0))
+    top = 0.0
+    for _ in range(20):
+        v.advance(1.0)
+        top = max(top, v.state.speed_mps)
+    assert 3.8 <= top <= 4.2
+    with pytest.raises(TypeError, match="limits"):
+        v.limits = {"max_speed_mps": 3.0}  # type: ignore[assignment]
+    v.set_heading_target(-90.0)
+    v.advance(5.0)
+    yaw = v.state.attitude_rad[2]  # JSBSim reports headings in [0, 2 pi)
+    assert math.remainder(yaw + math.pi / 2, 2 * math.pi) == pytest.approx(0.0, abs=0.02)
+    with pytest.raises(ValueError, match="heading_deg"):
+        v.set_heading_target(float("nan"))
