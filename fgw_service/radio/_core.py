@@ -390,15 +390,17 @@ def run_link(
     t_start, t_end, sample_dt, n_samples,
     det, p_hdr_ok, p_mpdu_ok, p_ctrl_ok, ideal_rate,
     ampdu_dur, single_dur, max_n, ctrl_idx, ba_dur, ack_dur, bar_dur,
-    mac_cfg, manager, constant_rate,
+    mac_cfg, manager, constant_rate, sample_aggregation,
     ri, rf, mi, mf, gi, mcfg, sample_table,
     ms, ts, uniforms, out, hist,
 ):
     """Advance the link from its current time to ``t_end``; returns 1 when done, 0 for refill.
 
     ``mac_cfg``: slot, sifs, aifs, ack timeout extra, payload bytes, arrival interval (s; 0 for
-    no traffic), queue capacity, cw_min, cw_max. ``out``: delivered bytes, delivered MPDUs,
-    transmitted MPDUs, exchanges. ``hist``: MPDUs transmitted per rate index.
+    no traffic), queue capacity, cw_min, cw_max. ``sample_aggregation``: Minstrel-HT's sample
+    frames are A-MPDUs like any other (what ns-3 3.44 transmits) instead of single MPDUs.
+    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges.
+    ``hist``: MPDUs transmitted per rate index.
     """
     slot = mac_cfg[0]
     sifs = mac_cfg[1]
@@ -434,7 +436,7 @@ def run_link(
             s = n_samples - 1
         if manager == MGR_MINSTREL:
             rate = mi[TXRATE]
-            aggregate = mi[IS_SAMPLING] == 0
+            aggregate = mi[IS_SAMPLING] == 0 or sample_aggregation
         elif manager == MGR_IDEAL:
             rate = ideal_rate[s]
             aggregate = True

@@ -13,7 +13,8 @@ Model, per channel access (event-driven per TXOP, saturated or not):
   (one link per channel, as the paper's independent channels).
 * The rate manager picks the rate; an A-MPDU takes as many MPDUs from the queue as fit in 64
   (Block Ack window), 65535 bytes and the 5.484 ms HT PPDU limit. Minstrel-HT's sample frames
-  go alone, acknowledged by a normal Ack.
+  are A-MPDUs too, as ns-3 3.44 sends them (``minstrel_aggregate_samples``); with that off they
+  go alone, acknowledged by a normal Ack, as Minstrel-HT intends.
 * The PPDU is lost as a whole when the receiver's preamble detection rejects it (RSSI below
   ``min_rssi_dbm`` or SNR below ``preamble_threshold_db``) or its PHY header fails; otherwise
   each MPDU succeeds independently with the error model's probability for its size.
@@ -82,6 +83,11 @@ class LinkParams:
         minstrel_update_interval_s: Minstrel-HT statistics interval, s.
         minstrel_ewma_level: weight of the old value in the EWMA, percent.
         minstrel_sample_columns: columns of Minstrel's sample table.
+        minstrel_aggregate_samples: send Minstrel-HT's sample frames as A-MPDUs. Minstrel-HT
+            asks for non-aggregated sample frames (its TXVECTOR's aggregation flag is off while
+            sampling), but ns-3 3.44's HtFrameExchangeManager builds the A-MPDU regardless
+            (MpduAggregator never reads that flag; ForwardPsduDown sets it back on), so ns-3
+            samples with full A-MPDUs: True (default) reproduces ns-3, False Minstrel's intent.
     """
 
     tx_power_dbm: float = d.TX_POWER_DBM
@@ -105,6 +111,7 @@ class LinkParams:
     minstrel_update_interval_s: float = d.MINSTREL_UPDATE_INTERVAL_S
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
+    minstrel_aggregate_samples: bool = True
 
     def __post_init__(self) -> None:
         tx = _finite("tx_power_dbm", self.tx_power_dbm)
@@ -129,8 +136,9 @@ class LinkParams:
             if not -200.0 <= r <= 30.0:
                 raise ValueError(f"min_rssi_dbm: must be within -200..30 dBm or None, got {r}")
         _finite("preamble_threshold_db", self.preamble_threshold_db)
-        if not isinstance(self.short_guard_interval, bool):
-            raise TypeError("short_guard_interval: expected a bool")
+        for name in ("short_guard_interval", "minstrel_aggregate_samples"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name}: expected a bool")
         if self.spatial_streams not in (1, 2) or isinstance(self.spatial_streams, bool):
             raise ValueError(f"spatial_streams: must be 1 or 2, got {self.spatial_streams}")
         for name in ("slot_s", "sifs_s", "minstrel_update_interval_s"):
@@ -479,6 +487,7 @@ class Link:
                 t0, t1, dt, dist.size, det, p_hdr, p_mpdu, p_ctrl, ideal,
                 self._ampdu_dur, self._single, self._max_n, self._ctrl_idx, self._ba,
                 self._ack, self._bar, self._mac_cfg, self._manager_kind, self._constant_rate,
+                p.minstrel_aggregate_samples,
                 self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg,
                 self._sample_table, self._ms, self._ts, self._uniforms, out, hist)
             if done:
