@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -103,9 +104,29 @@ struct Probe
     double snrSumDb{0.0};
     uint64_t snrCount{0};
     bool measuring{false};
-    // Sender-side data MPDUs per MCS (MonitorSnifferTx), counted only while measuring.
+    // Sender-side data MPDUs per MCS (PhyTxPsduBegin, incl. retransmissions), while measuring.
     std::map<int, uint64_t> mcsTx;
+    // Sender-side transmissions per MPDU, keyed by sequence number, and MAC drops by reason.
+    std::map<uint16_t, std::pair<Time, uint32_t>> txOfSeq;
+    uint64_t firstTx{0};
+    uint64_t retryTx{0};
+    uint32_t maxTxPerMpdu{0};
+    std::map<int, uint64_t> drops;
+    // PSDUs carrying data: how many, how many data MPDUs in them, largest, total PSDU bytes.
+    uint64_t dataPsdus{0};
+    uint64_t dataMpdusInPsdus{0};
+    uint64_t maxMpdusInPsdu{0};
+    uint64_t dataPsduBytes{0};
 };
+
+void
+MacDrop(Probe* probe, WifiMacDropReason reason, Ptr<const WifiMpdu> mpdu)
+{
+    if (probe->measuring && mpdu->GetHeader().IsQosData())
+    {
+        probe->drops[static_cast<int>(reason)]++;
+    }
+}
 
 void
 SnifferRx(Probe* probe,
@@ -130,25 +151,53 @@ SnifferRx(Probe* probe,
     probe->snrCount++;
 }
 
+/// Sender side: every PSDU (single MPDU or A-MPDU) handed to the PHY, counted while measuring.
 void
-SnifferTx(Probe* probe,
-          Ptr<const Packet> packet,
-          uint16_t /* freq */,
-          WifiTxVector txVector,
-          MpduInfo /* aMpdu */,
-          uint16_t /* staId */)
+PsduTx(Probe* probe, WifiConstPsduMap psdus, WifiTxVector txVector, double /* txPowerW */)
 {
     if (!probe->measuring || txVector.GetModulationClass() != WIFI_MOD_CLASS_HT)
     {
         return;
     }
-    WifiMacHeader hdr;
-    packet->PeekHeader(hdr);
-    if (!hdr.IsQosData())
+    for (const auto& [staId, psdu] : psdus)
     {
-        return;
+        uint64_t dataInPsdu = 0;
+        for (std::size_t i = 0; i < psdu->GetNMpdus(); ++i)
+        {
+            const WifiMacHeader& hdr = psdu->GetHeader(i);
+            if (!hdr.IsQosData())
+            {
+                continue;
+            }
+            dataInPsdu++;
+            probe->mcsTx[txVector.GetMode().GetMcsValue()]++;
+            // A sequence number seen again within 200 ms is a retransmission of the same MPDU
+            // (numbers wrap after 4096 MPDUs, about 0.8 s at the highest load).
+            uint16_t seq = hdr.GetSequenceNumber();
+            Time now = Simulator::Now();
+            auto it = probe->txOfSeq.find(seq);
+            if (it != probe->txOfSeq.end() && now - it->second.first < MilliSeconds(200))
+            {
+                probe->retryTx++;
+                it->second.first = now;
+                it->second.second++;
+                probe->maxTxPerMpdu = std::max(probe->maxTxPerMpdu, it->second.second);
+            }
+            else
+            {
+                probe->firstTx++;
+                probe->txOfSeq[seq] = {now, 1};
+                probe->maxTxPerMpdu = std::max(probe->maxTxPerMpdu, 1u);
+            }
+        }
+        if (dataInPsdu > 0)
+        {
+            probe->dataPsdus++;
+            probe->dataMpdusInPsdus += dataInPsdu;
+            probe->maxMpdusInPsdu = std::max(probe->maxMpdusInPsdu, dataInPsdu);
+            probe->dataPsduBytes += psdu->GetSize();
+        }
     }
-    probe->mcsTx[txVector.GetMode().GetMcsValue()]++;
 }
 
 /// Builds the Wi-Fi devices of `nodes` on one fresh YansWifiChannel.
@@ -205,9 +254,7 @@ MakeWifi(const LinkSettings& s, NodeContainer nodes, std::vector<double> txPower
         std::string mode = "HtMcs" + std::to_string(s.constantMcs);
         wifi.SetRemoteStationManager("ns3::ConstantRateWifiManager",
                                      "DataMode",
-                                     StringValue(mode),
-                                     "ControlMode",
-                                     StringValue("HtMcs0"));
+                                     StringValue(mode));
     }
     else
     {
@@ -288,21 +335,32 @@ AddFlow(const LinkSettings& s,
     return DynamicCast<PacketSink>(sinkApp.Get(0));
 }
 
-/// Schedules reads of the sink's byte counter at `t0, t0+bin, ...` up to `t1`; fills Mbit/s bins.
+/// Schedules reads of a byte counter at `t0, t0+bin, ...`; fills Mbit/s per bin.
 void
-SampleBins(Ptr<PacketSink> sink, double t0S, double binS, int nBins, std::vector<double>* mbps)
+SampleCounter(std::function<uint64_t()> bytes,
+              double t0S,
+              double binS,
+              int nBins,
+              std::vector<double>* mbps)
 {
     mbps->assign(nBins, 0.0);
     auto last = std::make_shared<uint64_t>(0);
-    Simulator::Schedule(Seconds(t0S), [sink, last]() { *last = sink->GetTotalRx(); });
+    Simulator::Schedule(Seconds(t0S), [bytes, last]() { *last = bytes(); });
     for (int i = 0; i < nBins; ++i)
     {
-        Simulator::Schedule(Seconds(t0S + (i + 1) * binS), [sink, last, mbps, i, binS]() {
-            uint64_t now = sink->GetTotalRx();
+        Simulator::Schedule(Seconds(t0S + (i + 1) * binS), [bytes, last, mbps, i, binS]() {
+            uint64_t now = bytes();
             (*mbps)[i] = (now - *last) * 8.0 / binS / 1e6;
             *last = now;
         });
     }
+}
+
+/// SampleCounter on the bytes a PacketSink has received.
+void
+SampleBins(Ptr<PacketSink> sink, double t0S, double binS, int nBins, std::vector<double>* mbps)
+{
+    SampleCounter([sink]() { return sink->GetTotalRx(); }, t0S, binS, nBins, mbps);
 }
 
 /// Result of one static-link simulation.
@@ -313,6 +371,12 @@ struct PointResult
     bool snrFromPhy{false};
     double snrComputedDb{0.0}; // Friis CalcRxPower - noise, with ns-3's constants
     std::map<int, uint64_t> mcsTx;
+    uint64_t firstTx{0};
+    uint64_t retryTx{0};
+    uint32_t maxTxPerMpdu{0};
+    std::map<int, uint64_t> drops;
+    uint64_t dataPsdus{0};
+    uint64_t dataMpdusInPsdus{0};
     double wallS{0.0};
     double simS{0.0};
 };
@@ -345,7 +409,8 @@ BuildTwoNode(const LinkSettings& s, double distanceM, double appStartS, double s
     Ptr<WifiNetDevice> rxDev = DynamicCast<WifiNetDevice>(t.devices.Get(1));
     Ptr<WifiNetDevice> txDev = DynamicCast<WifiNetDevice>(t.devices.Get(0));
     rxDev->GetPhy()->TraceConnectWithoutContext("MonitorSnifferRx", MakeBoundCallback(&SnifferRx, probe));
-    txDev->GetPhy()->TraceConnectWithoutContext("MonitorSnifferTx", MakeBoundCallback(&SnifferTx, probe));
+    txDev->GetPhy()->TraceConnectWithoutContext("PhyTxPsduBegin", MakeBoundCallback(&PsduTx, probe));
+    txDev->GetMac()->TraceConnectWithoutContext("DroppedMpdu", MakeBoundCallback(&MacDrop, probe));
     return t;
 }
 
@@ -395,6 +460,12 @@ RunPoint(const LinkSettings& s, double distanceM, double warmupS, double seconds
         r.snrDb = r.snrComputedDb;
     }
     r.mcsTx = probe.mcsTx;
+    r.firstTx = probe.firstTx;
+    r.retryTx = probe.retryTx;
+    r.maxTxPerMpdu = probe.maxTxPerMpdu;
+    r.drops = probe.drops;
+    r.dataPsdus = probe.dataPsdus;
+    r.dataMpdusInPsdus = probe.dataMpdusInPsdus;
     return r;
 }
 
@@ -508,7 +579,13 @@ ModeCurve(const LinkSettings& s,
         int top = -1;
         std::string mix = McsMix(r.mcsTx, &top);
         body << std::fixed << std::setprecision(1) << d << "," << std::setprecision(3) << r.snrDb
-             << "," << mean << "," << mn << "," << mx << "," << top << "," << mix << "\n";
+             << "," << mean << "," << mn << "," << mx << "," << top << "," << mix << ","
+             << (r.firstTx ? static_cast<double>(r.firstTx + r.retryTx) / r.firstTx : 0.0) << ","
+             << r.maxTxPerMpdu << "," << r.drops[WIFI_MAC_DROP_REACHED_RETRY_LIMIT] / seconds
+             << "," << r.drops[WIFI_MAC_DROP_EXPIRED_LIFETIME] / seconds << ","
+             << r.drops[WIFI_MAC_DROP_FAILED_ENQUEUE] / seconds << ","
+             << (r.dataPsdus ? static_cast<double>(r.dataMpdusInPsdus) / r.dataPsdus : 0.0)
+             << "\n";
         std::cerr << "distance " << d << " m snr " << r.snrDb << " dB mean " << mean
                   << " Mbit/s (wall " << std::setprecision(2) << r.wallS << " s)\n";
     }
@@ -524,9 +601,16 @@ ModeCurve(const LinkSettings& s,
     f << "# mean/min/max_mbps: over the measured 1-s bins of received UDP payload\n";
     f << "# top_mcs: HT MCS of most data MPDUs sent in the measured window (-1: none);"
          " mcs_mix: share of transmitted data MPDUs per MCS (incl. retries)\n";
+    f << "# tx_per_mpdu: data MPDU transmissions / distinct MPDUs (same sequence number again"
+         " within 200 ms = retransmission);"
+         " max_tx_per_mpdu: most transmissions of one MPDU seen; drop_retry_per_s,"
+         " drop_lifetime_per_s, drop_enqueue_per_s: WifiMac DroppedMpdu of data MPDUs per"
+         " measured second, by reason (retry limit, WifiMacQueue MaxDelay, queue full);"
+         " mpdus_per_psdu: mean data MPDUs per transmitted PSDU (A-MPDU size)\n";
     f << "# ns-3 speed: " << std::setprecision(4) << totalSim << " simulated link-seconds in "
       << totalWall << " wall-seconds (" << totalSim / totalWall << " link-s/s)\n";
-    f << "distance_m,snr_db,mean_mbps,min_mbps,max_mbps,top_mcs,mcs_mix\n";
+    f << "distance_m,snr_db,mean_mbps,min_mbps,max_mbps,top_mcs,mcs_mix,tx_per_mpdu,"
+         "max_tx_per_mpdu,drop_retry_per_s,drop_lifetime_per_s,drop_enqueue_per_s,mpdus_per_psdu\n";
     f << body.str();
     std::cerr << "wrote " << out << " (" << totalSim / totalWall << " link-s/s)\n";
     return 0;
@@ -546,6 +630,7 @@ ModeStep(const LinkSettings& s,
 {
     int nBins = static_cast<int>(std::lround(seconds / binS));
     std::vector<std::vector<double>> all;
+    std::vector<std::vector<double>> allMcs; // mean MCS of data MPDUs sent per bin, NaN if none
     for (int k = 0; k < runs; ++k)
     {
         RngSeedManager::SetSeed(1);
@@ -555,12 +640,33 @@ ModeStep(const LinkSettings& s,
         TwoNode t = BuildTwoNode(s, fromM, 0.0, seconds + 1.0, &probe);
         std::vector<double> bins;
         SampleBins(t.sink, 0.0, binS, nBins, &bins);
+        probe.measuring = true;
+        auto mcsBins = std::make_shared<std::vector<double>>(nBins, std::nan(""));
+        auto prev = std::make_shared<std::pair<double, double>>(0.0, 0.0);
+        for (int i = 0; i < nBins; ++i)
+        {
+            Simulator::Schedule(Seconds((i + 1) * binS), [&probe, mcsBins, prev, i]() {
+                double weighted = 0.0;
+                double count = 0.0;
+                for (const auto& [mcs, n] : probe.mcsTx)
+                {
+                    weighted += static_cast<double>(mcs) * n;
+                    count += n;
+                }
+                if (count > prev->second)
+                {
+                    (*mcsBins)[i] = (weighted - prev->first) / (count - prev->second);
+                }
+                *prev = {weighted, count};
+            });
+        }
         Ptr<Node> far = t.nodes.Get(1);
         Simulator::Schedule(Seconds(atS), &SetPosition, far, Vector(toM, 0, 0));
         Simulator::Stop(Seconds(seconds + 1e-6));
         Simulator::Run();
         Simulator::Destroy();
         all.push_back(bins);
+        allMcs.push_back(*mcsBins);
         std::cerr << "step run " << firstRun + k << " done\n";
     }
     std::ofstream f(out);
@@ -568,10 +674,12 @@ ModeStep(const LinkSettings& s,
     f << "# distance " << fromM << " m until t=" << atS << " s, then " << toM
       << " m (MobilityModel::SetPosition); app starts at t=0; bins of " << binS << " s; " << runs
       << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
-      << "), mbps = mean over runs, mbps_runK = run K\n";
+      << "), mbps = mean over runs, mbps_runK = run K; mcs_mean = mean HT MCS of the data MPDUs"
+      << " the sender transmitted in the bin (incl. retries and sampling), averaged over the runs"
+      << " that transmitted in it\n";
     f << "# snr_db before/after the step: " << std::setprecision(4) << ComputedSnrDb(s, fromM)
       << " / " << ComputedSnrDb(s, toM) << " (Friis CalcRxPower minus noise_dbm)\n";
-    f << "t_start_s,mbps";
+    f << "t_start_s,mbps,mcs_mean";
     for (int k = 0; k < runs; ++k)
     {
         f << ",mbps_run" << firstRun + k;
@@ -585,7 +693,22 @@ ModeStep(const LinkSettings& s,
             mean += b[i];
         }
         mean /= runs;
-        f << std::fixed << std::setprecision(2) << i * binS << "," << std::setprecision(3) << mean;
+        double mcsSum = 0.0;
+        int mcsN = 0;
+        for (const auto& m : allMcs)
+        {
+            if (!std::isnan(m[i]))
+            {
+                mcsSum += m[i];
+                mcsN++;
+            }
+        }
+        f << std::fixed << std::setprecision(2) << i * binS << "," << std::setprecision(3) << mean
+          << ",";
+        if (mcsN > 0)
+        {
+            f << mcsSum / mcsN;
+        }
         for (const auto& b : all)
         {
             f << "," << b[i];
@@ -596,14 +719,14 @@ ModeStep(const LinkSettings& s,
     return 0;
 }
 
-/// Backhaul -> FGW -> {FAP1, FAP2}, one independent YansWifiChannel per link, IP forwarding at
-/// the FGW, one 70 Mbit/s flow from the Backhaul to each FAP through the FGW.
+/// Backhaul -> FGW -> FAP1 (and FAP2), one independent YansWifiChannel per link, IP forwarding
+/// at the FGW, one UDP flow from the Backhaul to each FAP through the FGW. With one FAP this is
+/// the asymmetric scenario's chain.
 int
 ModeRelay(const LinkSettings& s,
           const std::vector<Vector>& fgwPositions,
           Vector backhaul,
-          Vector fap1,
-          Vector fap2,
+          const std::vector<Vector>& faps,
           double backhaulTxDbm,
           double warmupS,
           double seconds,
@@ -612,77 +735,129 @@ ModeRelay(const LinkSettings& s,
           const std::string& cmdline)
 {
     std::ostringstream body;
+    const size_t nFaps = faps.size();
+    auto dist = [](Vector a, Vector b) { return CalculateDistance(a, b); };
+    LinkSettings sb = s;
+    sb.txPowerDbm = backhaulTxDbm;
     for (const auto& pos : fgwPositions)
     {
         RngSeedManager::SetSeed(1);
         RngSeedManager::SetRun(run);
         RngSeedManager::ResetNextStreamIndex();
         NodeContainer nodes;
-        nodes.Create(4); // 0 backhaul, 1 fgw, 2 fap1, 3 fap2
-        AddMobility(nodes, {backhaul, pos, fap1, fap2});
-        NetDeviceContainer l0 =
-            MakeWifi(s, NodeContainer(nodes.Get(0), nodes.Get(1)), {backhaulTxDbm, s.txPowerDbm});
-        NetDeviceContainer l1 =
-            MakeWifi(s, NodeContainer(nodes.Get(1), nodes.Get(2)), {s.txPowerDbm, s.txPowerDbm});
-        NetDeviceContainer l2 =
-            MakeWifi(s, NodeContainer(nodes.Get(1), nodes.Get(3)), {s.txPowerDbm, s.txPowerDbm});
+        nodes.Create(2 + nFaps); // 0 backhaul, 1 fgw, 2.. faps
+        std::vector<Vector> positions = {backhaul, pos};
+        positions.insert(positions.end(), faps.begin(), faps.end());
+        AddMobility(nodes, positions);
         InternetStackHelper internet;
         internet.Install(nodes);
         Ipv4AddressHelper ipv4;
+        NetDeviceContainer l0 =
+            MakeWifi(s, NodeContainer(nodes.Get(0), nodes.Get(1)), {backhaulTxDbm, s.txPowerDbm});
         ipv4.SetBase("10.1.1.0", "255.255.255.0");
         ipv4.Assign(l0);
-        ipv4.SetBase("10.1.2.0", "255.255.255.0");
-        Ipv4InterfaceContainer i1 = ipv4.Assign(l1);
-        ipv4.SetBase("10.1.3.0", "255.255.255.0");
-        Ipv4InterfaceContainer i2 = ipv4.Assign(l2);
+        // Data the FGW receives on its backhaul device (MacRx: MSDUs handed up), in payload bytes.
+        auto fgwRx = std::make_shared<uint64_t>(0);
+        const uint32_t payload = s.payloadBytes;
+        DynamicCast<WifiNetDevice>(l0.Get(1))->GetMac()->TraceConnectWithoutContext(
+            "MacRx",
+            Callback<void, Ptr<const Packet>>([fgwRx, payload](Ptr<const Packet> p) {
+                if (p->GetSize() >= payload)
+                {
+                    *fgwRx += payload;
+                }
+            }));
+        std::vector<Ipv4Address> fapAddr;
+        for (size_t k = 0; k < nFaps; ++k)
+        {
+            NetDeviceContainer lk = MakeWifi(s,
+                                             NodeContainer(nodes.Get(1), nodes.Get(2 + k)),
+                                             {s.txPowerDbm, s.txPowerDbm});
+            std::string base = "10.1." + std::to_string(2 + k) + ".0";
+            ipv4.SetBase(base.c_str(), "255.255.255.0");
+            fapAddr.push_back(ipv4.Assign(lk).GetAddress(1));
+        }
         Ipv4GlobalRoutingHelper::PopulateRoutingTables();
         NeighborCacheHelper neighbors;
         neighbors.PopulateNeighborCache();
         double stop = warmupS + seconds;
-        Ptr<PacketSink> s1 = AddFlow(s, nodes.Get(0), nodes.Get(2), i1.GetAddress(1), 9, 0.0, stop + 1);
-        Ptr<PacketSink> s2 = AddFlow(s, nodes.Get(0), nodes.Get(3), i2.GetAddress(1), 10, 0.0, stop + 1);
-        std::vector<double> b1;
-        std::vector<double> b2;
         int n = static_cast<int>(std::lround(seconds));
-        SampleBins(s1, warmupS, 1.0, n, &b1);
-        SampleBins(s2, warmupS, 1.0, n, &b2);
+        std::vector<std::vector<double>> bins(nFaps);
+        std::vector<double> fgwBins;
+        SampleCounter([fgwRx]() { return *fgwRx; }, warmupS, 1.0, n, &fgwBins);
+        for (size_t k = 0; k < nFaps; ++k)
+        {
+            Ptr<PacketSink> sink = AddFlow(s, nodes.Get(0), nodes.Get(2 + k), fapAddr[k],
+                                           static_cast<uint16_t>(9 + k), 0.0, stop + 1);
+            SampleBins(sink, warmupS, 1.0, n, &bins[k]);
+        }
         Simulator::Stop(Seconds(stop + 1e-6));
         Simulator::Run();
         Simulator::Destroy();
-        auto dist = [](Vector a, Vector b) { return CalculateDistance(a, b); };
-        LinkSettings sb = s;
-        sb.txPowerDbm = backhaulTxDbm;
-        double m1 = 0.0;
-        double m2 = 0.0;
+        std::vector<double> means(nFaps, 0.0);
         for (int i = 0; i < n; ++i)
         {
-            m1 += b1[i] / n;
-            m2 += b2[i] / n;
             body << std::fixed << std::setprecision(1) << pos.x << "," << pos.y << ","
-                 << dist(pos, backhaul) << "," << dist(pos, fap1) << "," << dist(pos, fap2) << ","
-                 << std::setprecision(3) << ComputedSnrDb(sb, dist(pos, backhaul)) << ","
-                 << ComputedSnrDb(s, dist(pos, fap1)) << "," << ComputedSnrDb(s, dist(pos, fap2))
-                 << "," << std::setprecision(1) << warmupS + i << "," << std::setprecision(3)
-                 << b1[i] << "," << b2[i] << "\n";
+                 << dist(pos, backhaul);
+            for (size_t k = 0; k < 2; ++k)
+            {
+                body << ",";
+                if (k < nFaps)
+                {
+                    body << dist(pos, faps[k]);
+                }
+            }
+            body << "," << std::setprecision(3) << ComputedSnrDb(sb, dist(pos, backhaul));
+            for (size_t k = 0; k < 2; ++k)
+            {
+                body << ",";
+                if (k < nFaps)
+                {
+                    body << ComputedSnrDb(s, dist(pos, faps[k]));
+                }
+            }
+            body << "," << std::setprecision(1) << warmupS + i << std::setprecision(3) << ","
+                 << fgwBins[i];
+            for (size_t k = 0; k < 2; ++k)
+            {
+                body << ",";
+                if (k < nFaps)
+                {
+                    body << bins[k][i];
+                    means[k] += bins[k][i] / n;
+                }
+            }
+            body << "\n";
         }
-        std::cerr << "FGW (" << pos.x << "," << pos.y << "): FAP1 " << m1 << " FAP2 " << m2
-                  << " Mbit/s\n";
+        std::cerr << "FGW (" << pos.x << "," << pos.y << "):";
+        for (size_t k = 0; k < nFaps; ++k)
+        {
+            std::cerr << " FAP" << k + 1 << " " << means[k];
+        }
+        std::cerr << " Mbit/s\n";
     }
     std::ofstream f(out);
     WriteSettingsHeader(f, s, "relay", cmdline);
-    f << "# nodes: backhaul (" << backhaul.x << "," << backhaul.y << "), fap1 (" << fap1.x << ","
-      << fap1.y << "), fap2 (" << fap2.x << "," << fap2.y << "), all at z=0; backhaul tx power "
-      << backhaulTxDbm << " dBm, FGW and FAPs " << s.txPowerDbm << " dBm\n";
-    f << "# three independent YansWifiChannels (backhaul-fgw, fgw-fap1, fgw-fap2; FGW has one"
-         " device per link), static routes by Ipv4GlobalRoutingHelper, IP forwarding at the FGW;"
-         " one UDP flow of "
-      << s.offeredMbps << " Mbit/s from the backhaul to each FAP (the backhaul link offers "
-      << 2 * s.offeredMbps << " Mbit/s)\n";
+    f << "# nodes: backhaul (" << backhaul.x << "," << backhaul.y << ")";
+    for (size_t k = 0; k < nFaps; ++k)
+    {
+        f << ", fap" << k + 1 << " (" << faps[k].x << "," << faps[k].y << ")";
+    }
+    f << ", all at z=0; backhaul tx power " << backhaulTxDbm << " dBm, FGW and FAPs "
+      << s.txPowerDbm << " dBm\n";
+    f << "# " << 1 + nFaps << " independent YansWifiChannels (backhaul-fgw and fgw-fapK; the FGW"
+         " has one device per link), static routes by Ipv4GlobalRoutingHelper, IP forwarding at"
+         " the FGW; one UDP flow of "
+      << s.offeredMbps << " Mbit/s from the backhaul to each FAP (the backhaul link is offered "
+      << nFaps * s.offeredMbps << " Mbit/s)\n";
     f << "# each FGW position a fresh simulation (RngSeed=1, RngRun=" << run << "), warm-up "
-      << warmupS << " s, then " << seconds << " 1-s bins; t_start_s = bin start\n";
-    f << "# snr_*_db: Friis CalcRxPower minus noise_dbm at the receiver of each hop\n";
+      << warmupS << " s, then " << seconds << " 1-s bins; t_start_s = bin start;"
+      << " empty fields: no such FAP\n";
+    f << "# snr_*_db: Friis CalcRxPower minus noise_dbm at the receiver of each hop;"
+         " fgw_rx_mbps: UDP payload the FGW received from the backhaul (all flows; MacRx of its"
+         " backhaul device); fapK_mbps: UDP payload received by FAP K's sink\n";
     f << "fgw_x_m,fgw_y_m,d_backhaul_m,d_fap1_m,d_fap2_m,snr_backhaul_db,snr_fap1_db,snr_fap2_db,"
-         "t_start_s,fap1_mbps,fap2_mbps\n";
+         "t_start_s,fgw_rx_mbps,fap1_mbps,fap2_mbps\n";
     f << body.str();
     std::cerr << "wrote " << out << "\n";
     return 0;
@@ -897,45 +1072,9 @@ ModeAggregation(LinkSettings s, double warmupS, double seconds, const std::strin
         Probe probe;
         double stop = warmupS + seconds;
         TwoNode t = BuildTwoNode(s, 10.0, 0.0, stop + 1.0, &probe);
-        struct Agg
-        {
-            bool measuring{false};
-            uint64_t ppdus{0};
-            uint64_t mpdus{0};
-            uint64_t bytes{0};
-            uint64_t maxInPpdu{0};
-            uint64_t cur{0};
-        };
-        auto agg = std::make_shared<Agg>();
-        Ptr<WifiNetDevice> txDev = DynamicCast<WifiNetDevice>(t.devices.Get(0));
-        txDev->GetPhy()->TraceConnectWithoutContext(
-            "MonitorSnifferTx",
-            Callback<void, Ptr<const Packet>, uint16_t, WifiTxVector, MpduInfo, uint16_t>(
-                [agg](Ptr<const Packet> p, uint16_t, WifiTxVector v, MpduInfo info, uint16_t) {
-                    if (!agg->measuring || v.GetModulationClass() != WIFI_MOD_CLASS_HT)
-                    {
-                        return;
-                    }
-                    WifiMacHeader hdr;
-                    p->PeekHeader(hdr);
-                    if (!hdr.IsQosData())
-                    {
-                        return;
-                    }
-                    agg->mpdus++;
-                    agg->bytes += p->GetSize();
-                    if (info.type == NORMAL_MPDU || info.type == SINGLE_MPDU ||
-                        info.type == FIRST_MPDU_IN_AGGREGATE)
-                    {
-                        agg->ppdus++;
-                        agg->cur = 0;
-                    }
-                    agg->cur++;
-                    agg->maxInPpdu = std::max(agg->maxInPpdu, agg->cur);
-                }));
         std::vector<double> bins;
         SampleBins(t.sink, warmupS, 1.0, static_cast<int>(std::lround(seconds)), &bins);
-        Simulator::Schedule(Seconds(warmupS), [agg]() { agg->measuring = true; });
+        Simulator::Schedule(Seconds(warmupS), [&probe]() { probe.measuring = true; });
         Simulator::Stop(Seconds(stop + 1e-6));
         Simulator::Run();
         Simulator::Destroy();
@@ -952,18 +1091,25 @@ ModeAggregation(LinkSettings s, double warmupS, double seconds, const std::strin
         v.SetNss(1);
         double phyMbps = HtPhy::GetHtMcs(mcs).GetDataRate(v) / 1e6;
         body << mcs << "," << phyMbps << "," << std::fixed << std::setprecision(3)
-             << static_cast<double>(agg->mpdus) / agg->ppdus << "," << agg->maxInPpdu << ","
-             << static_cast<double>(agg->bytes) / agg->mpdus << "," << mean << ","
+             << static_cast<double>(probe.dataMpdusInPsdus) / probe.dataPsdus << ","
+             << probe.maxMpdusInPsdu << ","
+             << static_cast<double>(probe.dataPsduBytes) / probe.dataPsdus << ","
+             << WifiPhy::CalculateTxDuration(
+                    static_cast<uint32_t>(probe.dataPsduBytes / probe.dataPsdus), v,
+                    WIFI_PHY_BAND_2_4GHZ).GetMicroSeconds()
+             << "," << mean << ","
              << mean / phyMbps << std::defaultfloat << "\n";
         std::cerr << "MCS " << mcs << ": " << mean << " Mbit/s\n";
     }
     std::ofstream f(out);
     WriteSettingsHeader(f, s, "aggregation", cmdline);
-    f << "# ConstantRateWifiManager DataMode=HtMcsK ControlMode=HtMcs0, 10 m (no losses), warm-up "
-      << warmupS << " s, " << seconds << " measured s; counts from the sender's MonitorSnifferTx"
-      << " (QoS data MPDUs incl. MAC header and FCS, without A-MPDU delimiters/padding)\n";
-    f << "mcs,phy_rate_mbps,mean_mpdus_per_ppdu,max_mpdus_per_ppdu,mean_mpdu_bytes,goodput_mbps,"
-         "goodput_over_phy_rate\n";
+    f << "# ConstantRateWifiManager DataMode=HtMcsK (K = the row's mcs; ControlMode left at its"
+         " default), 10 m (no losses), warm-up "
+      << warmupS << " s, " << seconds << " measured s; counts from the sender's PhyTxPsduBegin"
+      << " (PSDUs holding QoS data; psdu bytes incl. MAC headers, FCS, A-MPDU delimiters and"
+      << " padding); mean_ppdu_us = CalculateTxDuration of the mean PSDU size\n";
+    f << "mcs,phy_rate_mbps,mean_mpdus_per_ppdu,max_mpdus_per_ppdu,mean_psdu_bytes,mean_ppdu_us,"
+         "goodput_mbps,goodput_over_phy_rate\n";
     f << body.str();
     std::cerr << "wrote " << out << "\n";
     return 0;
@@ -1025,7 +1171,7 @@ main(int argc, char** argv)
     cmd.AddValue("fgw", "relay: FGW positions x,y;x,y;...", fgw);
     cmd.AddValue("backhaul", "relay: backhaul position x,y", backhaul);
     cmd.AddValue("fap1", "relay: FAP1 position x,y", fap1);
-    cmd.AddValue("fap2", "relay: FAP2 position x,y", fap2);
+    cmd.AddValue("fap2", "relay: FAP2 position x,y, or none (one FAP: a chain)", fap2);
     cmd.AddValue("backhaulTxPowerDbm", "relay: backhaul tx power (default: txPowerDbm)", backhaulTxDbm);
     cmd.AddValue("snrFromDb", "per: first SNR, dB", snrFromDb);
     cmd.AddValue("snrToDb", "per: last SNR, dB", snrToDb);
@@ -1060,8 +1206,13 @@ main(int argc, char** argv)
             positions.push_back(ParseXy(item));
         }
         double bh = std::isnan(backhaulTxDbm) ? s.txPowerDbm : backhaulTxDbm;
-        return ModeRelay(s, positions, ParseXy(backhaul), ParseXy(fap1), ParseXy(fap2), bh,
-                         warmupS, seconds, run, out, cmdline);
+        std::vector<Vector> faps = {ParseXy(fap1)};
+        if (fap2 != "none")
+        {
+            faps.push_back(ParseXy(fap2));
+        }
+        return ModeRelay(s, positions, ParseXy(backhaul), faps, bh, warmupS, seconds, run, out,
+                         cmdline);
     }
     if (mode == "speed")
     {

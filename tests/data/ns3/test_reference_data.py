@@ -117,7 +117,7 @@ def test_defaults_curve_shape() -> None:
 @pytest.mark.parametrize("path", STEPS, ids=lambda p: p.name)
 def test_step_files(path: Path) -> None:
     header, rows = read(path)
-    assert list(rows[0])[:2] == ["t_start_s", "mbps"]
+    assert list(rows[0])[:3] == ["t_start_s", "mbps", "mcs_mean"]
     at_s = float(setting(header, r"until t=([\d.]+) s"))
     t = [float(r["t_start_s"]) for r in rows]
     assert t[0] == 0.0 and all(b > a for a, b in zip(t, t[1:], strict=False))
@@ -134,10 +134,14 @@ def test_step_files(path: Path) -> None:
 @pytest.mark.parametrize("path", RELAYS, ids=lambda p: p.name)
 def test_relay_bounded_by_offered_load(path: Path) -> None:
     _, rows = read(path)
-    assert {"fgw_x_m", "fgw_y_m", "t_start_s", "fap1_mbps", "fap2_mbps"} <= set(rows[0])
+    assert {"fgw_x_m", "fgw_y_m", "t_start_s", "fgw_rx_mbps", "fap1_mbps", "fap2_mbps"} <= set(
+        rows[0])
     for row in rows:
-        total = float(row["fap1_mbps"]) + float(row["fap2_mbps"])
-        assert total < 65.0  # the shared backhaul hop can never carry more than MCS 7
+        faps = [float(row[k]) for k in ("fap1_mbps", "fap2_mbps") if row[k] != ""]
+        # the shared backhaul hop can never carry more than MCS 7; the FGW forwards no more
+        # than it received (1 Mbit/s slack: packets in flight at a bin edge)
+        assert sum(faps) < 65.0
+        assert sum(faps) <= float(row["fgw_rx_mbps"]) + 1.0
 
 
 def _ns3_python() -> str | None:
