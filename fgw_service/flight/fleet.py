@@ -104,6 +104,12 @@ class Fleet:
                 f"duration_s ({duration_s:g}) must be a whole number of sample intervals "
                 f"({sample_interval_s:g} s)"
             )
+        times0 = {round(v.time_s * self._sim_rate_hz) for v in self.vehicles}
+        if len(times0) != 1:
+            raise ValueError(
+                "the fleet's vehicles are no longer on one clock (one was advanced alone): "
+                f"times {[v.time_s for v in self.vehicles]}"
+            )
         positions = np.empty((n_samples, len(self.vehicles), 3))
         times = np.empty(n_samples)
         for k in range(n_samples):

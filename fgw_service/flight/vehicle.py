@@ -301,6 +301,7 @@ class Multirotor:
 
         # Controller state: path reference (position, velocity) and integrators.
         self._time_s = 0.0
+        self._owed_steps = 0.0
         self._ctrl_countdown = 0
         self._ix = self._iy = self._iz = 0.0
         self._pr = [x, y, z]
@@ -389,7 +390,7 @@ class Multirotor:
 
     @property
     def mode(self) -> str:
-        """"landed", "takeoff", "position", "velocity", "follow" or "landing"."""
+        """One of: landed, takeoff, position, velocity, follow, landing."""
         return self._mode
 
     @property
@@ -447,7 +448,8 @@ class Multirotor:
         """Fly to ``position_m`` (venue ENU metres) and hold there; returns the target used.
 
         NaN or infinite components raise ValueError naming ``position_m``; a target outside the
-        venue is clamped or raises ValueError, as ``out_of_venue`` says. Refused when landed.
+        venue is clamped or raises ValueError, as ``out_of_venue`` says. Refused when landed;
+        during a take-off or a landing the new target takes over (the landing is abandoned).
         """
         x, y, z = _finite3(position_m, "position_m")
         x, y, z = self._bounds.apply(x, y, z, "position_m")
@@ -516,12 +518,19 @@ class Multirotor:
     # ------------------------------------------------------------------ stepping
 
     def advance(self, dt_s: float) -> None:
-        """Integrate ``dt_s`` seconds of flight (rounded to whole JSBSim steps)."""
+        """Integrate ``dt_s`` seconds of flight.
+
+        JSBSim advances in whole steps of ``1 / sim_rate_hz``; a remainder is carried to the next
+        call, so that many calls with an arbitrary ``dt_s`` (a wall-clock-driven SITL) keep
+        :attr:`time_s` within one step of the time asked for.
+        """
         if isinstance(dt_s, bool) or not isinstance(dt_s, int | float):
             raise TypeError(f"dt_s must be a number, got {dt_s!r}")
         if not math.isfinite(dt_s) or dt_s < 0.0:
             raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
-        n = int(round(dt_s * self.sim_rate_hz))
+        wanted = self._owed_steps + dt_s * self.sim_rate_hz
+        n = int(math.floor(wanted + 1e-6))
+        self._owed_steps = wanted - n
         self._steps(n)
 
     def _steps(self, n: int) -> None:

@@ -292,3 +292,16 @@ def test_limits_can_change_in_flight_and_heading_can_be_set(venue) -> None:
     assert math.remainder(yaw + math.pi / 2, 2 * math.pi) == pytest.approx(0.0, abs=0.02)
     with pytest.raises(ValueError, match="heading_deg"):
         v.set_heading_target(float("nan"))
+
+
+def test_advance_carries_remainders_and_the_fleet_guards_its_clock(venue) -> None:
+    v = Multirotor(start_m=(100.0, 100.0, 40.0), venue=venue)
+    for _ in range(300):
+        v.advance(1.0 / 30.0)  # not a whole number of 1/80 s steps
+    assert v.time_s == pytest.approx(10.0, abs=1.0 / v.sim_rate_hz)
+    a = Multirotor(start_m=(100.0, 100.0, 40.0))
+    b = Multirotor(start_m=(200.0, 100.0, 40.0))
+    fleet = Fleet([a, b])
+    a.advance(0.5)
+    with pytest.raises(ValueError, match="one clock"):
+        fleet.advance(1.0)
