@@ -298,14 +298,95 @@ def markdown_table(directory: Path) -> str:
     return out
 
 
+def plot_curves(directory: Path, out_png: Path) -> Path:
+    """Figure: model (mean of 5 seeds) against ns-3 for every curve reference; atomic write."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    refs = [r for r in find_references(directory) if r.kind == "curve"]
+    n = len(refs)
+    cols = 3
+    rows_n = max(1, (n + cols - 1) // cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(4.2 * cols, 3.0 * rows_n), squeeze=False)
+    for ax, ref in zip(axes.flat, refs, strict=False):
+        ag = compare_curve(ref, extra_runs=0)
+        tol = [tolerance_mbps(v) for v in ag.ns3_mbps]
+        lo = [v - t for v, t in zip(ag.ns3_mbps, tol, strict=True)]
+        hi = [v + t for v, t in zip(ag.ns3_mbps, tol, strict=True)]
+        ax.fill_between(ag.distances_m, lo, hi, color="0.85", label="target band")
+        ax.plot(ag.distances_m, ag.ns3_mbps, "k.-", lw=1, label="ns-3 3.44")
+        ax.plot(ag.distances_m, ag.model_mbps, "r-", lw=1.2, label="model")
+        ax.set_title(ref.path.stem, fontsize=8)
+        ax.set_xlabel("distance (m)", fontsize=8)
+        ax.set_ylabel("Mbit/s", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out_png.with_name(out_png.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(out_png)
+    return out_png
+
+
+def plot_steps(directory: Path, out_png: Path) -> Path | None:
+    """Figure: model (mean of 5 seeds) against ns-3 for every step reference; atomic write."""
+    refs = [r for r in find_references(directory) if r.kind == "step"]
+    if not refs:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(refs), figsize=(4.2 * len(refs), 3.0), squeeze=False)
+    for ax, ref in zip(axes.flat, refs, strict=True):
+        a = _step_args(ref)
+        acc = None
+        for k in range(5):
+            rows = step(ref.params, a["from_m"], a["to_m"], a["at_s"], a["seconds"],
+                        a.get("bin_s", 0.1), rate_manager=ref.rate_manager,
+                        error_model=ref.error_model, seed=1 + k)
+            v = np.array([x for _, x in rows])
+            acc = v if acc is None else acc + v
+        assert acc is not None
+        ax.plot([r["t_start_s"] for r in ref.rows], [r["mbps"] for r in ref.rows], "k-",
+                lw=1, label="ns-3 3.44 (5 runs)")
+        ax.plot([t for t, _ in rows], acc / 5, "r-", lw=1, label="model (5 seeds)")
+        ax.axvline(a["at_s"], color="0.6", lw=0.8)
+        ax.set_title(ref.path.stem, fontsize=8)
+        ax.set_xlabel("t (s)", fontsize=8)
+        ax.set_ylabel("Mbit/s", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    tmp = out_png.with_name(out_png.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(out_png)
+    return out_png
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Print the agreement table for a reference directory (default tests/data/ns3)."""
-    args = sys.argv[1:] if argv is None else argv
+    """Print the agreement table; ``--plot DIR`` also writes the figures into DIR."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    plot_dir = None
+    if "--plot" in args:
+        i = args.index("--plot")
+        plot_dir = Path(args[i + 1])
+        del args[i:i + 2]
     directory = Path(args[0]) if args else Path("tests/data/ns3")
     print(markdown_table(directory))
+    if plot_dir is not None:
+        print(plot_curves(directory, plot_dir / "radio_curves.png"))
+        print(plot_steps(directory, plot_dir / "radio_steps.png"))
     return 0
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
-
