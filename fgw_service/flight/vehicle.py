@@ -276,7 +276,8 @@ class Multirotor:
         x, y, z = start
         if airborne:
             x, y, z = self._bounds.apply(x, y, z, "start_m")
-        else:
+        else:  # on the pad: (x, y) must be in the venue, z is the ground
+            x, y, _ = self._bounds.apply(x, y, self._bounds.z_min_m, "start_m")
             z = _GROUND_CG_HEIGHT_M
         self._start_m = (x, y, z)
         self._airborne = airborne
