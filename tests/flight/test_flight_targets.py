@@ -90,3 +90,19 @@ def test_600_s_of_random_setpoints_across_the_venue() -> None:
     assert worst_agl >= 5.0
     assert worst_tilt <= limits.max_tilt_deg
     assert worst_speed <= 1.05 * limits.max_speed_mps
+
+
+def test_random_setpoints_in_all_three_axes_keep_5_m_above_ground() -> None:
+    """Targets anywhere in the venue box, down to its 5 m floor: no undershoot below it."""
+    rng = np.random.default_rng(3)
+    venue = Venue(1000.0, 1000.0)
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue)
+    worst_agl = math.inf
+    for _ in range(30):
+        target = (rng.uniform(0, 1000), rng.uniform(0, 1000),
+                  rng.uniform(venue.min_altitude_m, venue.max_altitude_m))
+        v.set_position_target(target)
+        rec = _fly(v, 10.0, dt=0.1)
+        assert np.all(np.isfinite(rec))
+        worst_agl = min(worst_agl, rec[:, 6].min())
+    assert worst_agl >= 5.0
