@@ -1,0 +1,190 @@
+"""``fgw-sitl CONFIG [--speedup K] [--base-port P] [--out HOST:PORT ...] [--log-dir DIR]``.
+
+One MAVLink 2 vehicle per UAV of the scenario (vehicle 0 the FGW, then the FAPs in the
+config's order; system id i + 1; UDP 127.0.0.1:(P + 10 i)), flown by the shared world's JSBSim
+models, the links emulated once per second. Runs until SIGINT/SIGTERM (or ``--duration``).
+Bad input: one line on stderr naming the flag or file, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["main", "build_server", "parse_out"]
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise _UsageError(message)
+
+
+def parse_out(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` to a (host, port) pair; ValueError naming ``--out`` otherwise."""
+    host, sep, port = text.rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"--out: expected HOST:PORT, got {text!r}")
+    try:
+        number = int(port)
+    except ValueError:
+        raise ValueError(f"--out: port must be a number, got {port!r}") from None
+    if not 1 <= number <= 65535:
+        raise ValueError(f"--out: port must lie in [1, 65535], got {number}")
+    return host, number
+
+
+def _signing(key_file: str | None, key_env: str | None) -> Any:
+    from sitl.codec import SigningConfig, signing_key_from_text
+
+    if key_file and key_env:
+        raise ValueError("--signing-key-file and --signing-key-env: give one, not both")
+    if key_file:
+        try:
+            text = Path(key_file).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ValueError(
+                f"--signing-key-file: cannot read {key_file}: {exc.strerror}"
+            ) from None
+        try:
+            return SigningConfig(signing_key_from_text(text))
+        except ValueError as exc:
+            raise ValueError(f"--signing-key-file: {key_file}: {exc}") from None
+    if key_env:
+        text = os.environ.get(key_env)
+        if not text:
+            raise ValueError(f"--signing-key-env: environment variable {key_env} is not set")
+        return SigningConfig(signing_key_from_text(text))
+    return None
+
+
+def build_server(
+    scenario: Any,
+    speedup: float = 1.0,
+    base_port: int = 5760,
+    outs: Sequence[tuple[str, int]] = (),
+    airborne: bool = False,
+    seed: int = 0,
+    signing: Any = None,
+    log_dir: str | Path | None = None,
+    host: str = "127.0.0.1",
+) -> Any:
+    """The scenario's SITL: world, one :class:`~sitl.vehicle.CopterVehicle` per UAV, server."""
+    from fgw_service.flight.frames import GeoFrame
+    from fgw_service.world import flight_limits
+    from sitl.codec import MavEncoder
+    from sitl.server import SitlServer
+    from sitl.vehicle import CopterVehicle, VehicleConfig
+    from sitl.world import SitlWorld
+
+    world = SitlWorld.from_scenario(scenario, seed=seed, airborne=airborne)
+    geo = GeoFrame.from_home(scenario.venue.home)
+    limits = flight_limits(scenario)
+    vehicles = []
+    for i, (name, airframe) in enumerate(zip(world.names, world.vehicles, strict=True)):
+        cfg = VehicleConfig(
+            name=name,
+            sysid=i + 1,
+            geo=geo,
+            venue_width_m=scenario.venue.width_m,
+            venue_height_m=scenario.venue.height_m,
+            speedup=speedup,
+            limits=limits,
+        )
+        v = CopterVehicle(cfg, airframe, MavEncoder(i + 1, 1, signing))
+        if airborne:
+            # A hovering start is an airborne vehicle in GUIDED (FAPs fly their schedule).
+            v.mode = type(v.mode).GUIDED
+        vehicles.append(v)
+    return SitlServer(world, vehicles, base_port=base_port, host=host, outs=outs,
+                      speedup=speedup, signing=signing, log_dir=log_dir)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``fgw-sitl``."""
+    parser = _Parser(prog="fgw-sitl", description=__doc__.split("\n\n")[1])
+    parser.add_argument("config", help="scenario YAML file")
+    parser.add_argument("--speedup", type=float, default=1.0,
+                        help="simulated seconds per wall second (default 1: real time)")
+    parser.add_argument("--base-port", type=int, default=5760,
+                        help="vehicle i listens on 127.0.0.1:(P + 10 i) (default 5760)")
+    parser.add_argument("--out", action="append", default=[], metavar="HOST:PORT",
+                        help="also push every vehicle's stream to this listening address")
+    parser.add_argument("--log-dir", help="write sitl.log and sitl_record.jsonl here")
+    parser.add_argument("--airborne", action="store_true",
+                        help="start the UAVs hovering at their start positions in GUIDED")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the links and the flight")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="stop after this many simulated seconds (default: run until stopped)")
+    parser.add_argument("--signing-key-file", help="MAVLink 2 signing key (64 hex digits or a "
+                        "passphrase, as MAVProxy's 'signing setup') read from this file")
+    parser.add_argument("--signing-key-env", help="... or from this environment variable")
+    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    try:
+        args = parser.parse_args(argv)
+        if not (args.speedup > 0 and args.speedup < float("inf")):
+            raise ValueError(f"--speedup: must be a positive number, got {args.speedup}")
+        if not 1 <= args.base_port <= 65535:
+            raise ValueError(f"--base-port: must lie in [1, 65535], got {args.base_port}")
+        if args.duration is not None and not args.duration > 0:
+            raise ValueError(f"--duration: must be positive, got {args.duration}")
+        outs = [parse_out(o) for o in args.out]
+        signing = _signing(args.signing_key_file, args.signing_key_env)
+        from fgw_service.config import ConfigError, load_scenario
+
+        try:
+            scenario = load_scenario(args.config)
+        except ConfigError as exc:
+            raise ValueError(str(exc).splitlines()[0]) from None
+    except (_UsageError, ValueError) as exc:
+        print(f"fgw-sitl: error: {exc}", file=sys.stderr)
+        return 2
+
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    if args.log_dir:
+        Path(args.log_dir).mkdir(parents=True, exist_ok=True)
+        handlers.append(logging.FileHandler(Path(args.log_dir) / "sitl.log", encoding="utf-8"))
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+                        handlers=handlers, force=True)
+    try:
+        server = build_server(scenario, speedup=args.speedup, base_port=args.base_port,
+                              outs=outs, airborne=args.airborne, seed=args.seed,
+                              signing=signing, log_dir=args.log_dir)
+        endpoints = server.open()
+    except OSError as exc:
+        print(f"fgw-sitl: error: {exc}", file=sys.stderr)
+        return 2
+    for v, (name, host, port) in zip(server.vehicles, endpoints, strict=True):
+        print(f"{name}: sysid {v.sysid} udp {host}:{port} "
+              f"(MAVProxy --master=udpout:{host}:{port}, MAVSDK udpout://{host}:{port})")
+    for host, port in outs:
+        print(f"pushing every vehicle to {host}:{port}")
+    print(f"speedup {args.speedup:g}, signing {'on' if signing else 'off'}; "
+          "Ctrl-C or SIGTERM stops", flush=True)
+
+    def _stop(signum: int, _frame: Any) -> None:
+        logging.getLogger("sitl").info("signal %d: stopping", signum)
+        server.stop()
+
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    try:
+        server.run(duration_s=args.duration)
+    finally:
+        server.close()
+    print(f"stopped at simulation time {server.world.time_s:.1f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""Mission items as the SITL stores them, and the venue's geofence as mission-protocol items."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sitl.ardupilot import Cmd
+
+__all__ = ["MissionItem", "fence_items", "GLOBAL_FRAMES", "RELATIVE_FRAMES", "INT_FRAMES"]
+
+# MAV_FRAME numbers (common.xml). The *_INT variants carry lat/lon as degE7 in MISSION_ITEM_INT.
+GLOBAL_FRAMES = frozenset({0, 5})  # GLOBAL, GLOBAL_INT: altitude above mean sea level
+RELATIVE_FRAMES = frozenset({3, 6})  # GLOBAL_RELATIVE_ALT(_INT): altitude above home
+TERRAIN_FRAMES = frozenset({10, 11})  # GLOBAL_TERRAIN_ALT(_INT): above the ground (flat here)
+INT_FRAMES = frozenset({5, 6, 11})
+MISSION_FRAME = 2  # MAV_FRAME_MISSION: no position (DO_* commands)
+
+
+@dataclass
+class MissionItem:
+    """One stored item: lat/lon in degrees (0 = "here", as ArduPilot reads it), z per frame."""
+
+    seq: int
+    frame: int
+    command: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    lat_deg: float
+    lon_deg: float
+    z: float
+    autocontinue: int = 1
+
+    @classmethod
+    def from_msg(cls, msg: object) -> MissionItem:
+        """From a MISSION_ITEM_INT (degE7) or MISSION_ITEM (degrees) message."""
+        is_int = msg.get_type() == "MISSION_ITEM_INT"  # type: ignore[attr-defined]
+        scale = 1e-7 if is_int else 1.0
+        return cls(
+            seq=int(msg.seq),  # type: ignore[attr-defined]
+            frame=int(msg.frame),  # type: ignore[attr-defined]
+            command=int(msg.command),  # type: ignore[attr-defined]
+            param1=float(msg.param1),  # type: ignore[attr-defined]
+            param2=float(msg.param2),  # type: ignore[attr-defined]
+            param3=float(msg.param3),  # type: ignore[attr-defined]
+            param4=float(msg.param4),  # type: ignore[attr-defined]
+            lat_deg=float(msg.x) * scale,  # type: ignore[attr-defined]
+            lon_deg=float(msg.y) * scale,  # type: ignore[attr-defined]
+            z=float(msg.z),  # type: ignore[attr-defined]
+            autocontinue=int(msg.autocontinue),  # type: ignore[attr-defined]
+        )
+
+    @property
+    def is_nav(self) -> bool:
+        """True for navigation commands (ArduPilot: MAV_CMD below MAV_CMD_NAV_LAST = 95)."""
+        return self.command < 95
+
+    def has_position(self) -> bool:
+        """False when lat and lon are both 0, which ArduPilot reads as "the current position"."""
+        return not (self.lat_deg == 0.0 and self.lon_deg == 0.0)
+
+
+def fence_items(corners_geo: list[tuple[float, float]]) -> list[MissionItem]:
+    """The venue's inclusion polygon as FENCE mission items (one vertex an item)."""
+    n = len(corners_geo)
+    return [
+        MissionItem(
+            seq=i,
+            frame=0,
+            command=int(Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION),
+            param1=float(n),
+            param2=0.0,
+            param3=0.0,
+            param4=0.0,
+            lat_deg=lat,
+            lon_deg=lon,
+            z=0.0,
+        )
+        for i, (lat, lon) in enumerate(corners_geo)
+    ]
