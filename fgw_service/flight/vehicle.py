@@ -87,6 +87,8 @@ class VehicleState:
         altitude_agl_m: height of the centre of gravity above the ground.
         target_m: the position the vehicle is flying to (ENU), or None in velocity mode/landed.
         geodetic: (lat_deg, lon_deg, alt_m above the WGS-84 ellipsoid).
+        airspeed_mps: speed relative to the air (differs from ground speed in wind).
+        throttle: collective thrust as a fraction of the rotors' maximum, 0..1 (VFR_HUD's).
     """
 
     time_s: float
@@ -100,6 +102,8 @@ class VehicleState:
     altitude_agl_m: float
     target_m: np.ndarray | None
     geodetic: tuple[float, float, float]
+    airspeed_mps: float = 0.0
+    throttle: float = 0.0
 
     @property
     def speed_mps(self) -> float:
@@ -818,6 +822,9 @@ class Multirotor:
             target_m=target,
             geodetic=(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"],
                       fdm["position/geod-alt-ft"] * M_PER_FT),
+            airspeed_mps=0.0 if self._landed else fdm["velocities/vt-fps"] * M_PER_FT,
+            throttle=sum(fdm[f"fcs/fgw/{r}-thrust-n"] for r in ("fr", "al", "fl", "ar"))
+            / _THRUST_MAX_N,
         )
 
     def __repr__(self) -> str:

@@ -305,3 +305,17 @@ def test_advance_carries_remainders_and_the_fleet_guards_its_clock(venue) -> Non
     a.advance(0.5)
     with pytest.raises(ValueError, match="one clock"):
         fleet.advance(1.0)
+
+
+def test_hover_throttle_and_airspeed_in_wind(venue) -> None:
+    still = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue)
+    still.advance(5.0)
+    s = still.state
+    # 1.4 kg on 4 x 8 N rotors hovers at 1.4 * 9.8 / 32 = 43 % thrust
+    assert s.throttle == pytest.approx(1.4 * 9.80 / 32.0, rel=0.01)
+    assert s.airspeed_mps < 0.05
+    windy = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue,
+                       wind=WindSettings(speed_mps=6.0, from_deg=0.0))
+    windy.advance(10.0)
+    assert windy.state.airspeed_mps == pytest.approx(6.0, abs=0.1)
+    assert windy.state.speed_mps < 0.05
