@@ -597,7 +597,7 @@ class Multirotor:
     def _control(self) -> None:
         """One step of the Python loops: path shaping, tracking, lean angles and thrust."""
         fdm = self._fdm
-        lim = self.limits
+        lim = self._limits
         g = self.gains
         dt = self._dt_ctrl
         x, y, z = self._read_position()
@@ -678,9 +678,12 @@ class Multirotor:
         arz = dvz / dt
 
         # integrate the path
-        for i, a in ((0, arx), (1, ary), (2, arz)):
-            pr[i] += (vr[i] + 0.5 * a * dt) * dt
-            vr[i] += a * dt
+        pr[0] += (vr[0] + 0.5 * arx * dt) * dt
+        pr[1] += (vr[1] + 0.5 * ary * dt) * dt
+        pr[2] += (vr[2] + 0.5 * arz * dt) * dt
+        vr[0] += arx * dt
+        vr[1] += ary * dt
+        vr[2] += arz * dt
         # leash: the path never leads the vehicle by more than leash_m
         lx, ly, lz = pr[0] - x, pr[1] - y, pr[2] - z
         lead = math.sqrt(lx * lx + ly * ly + lz * lz)
@@ -697,14 +700,18 @@ class Multirotor:
             pr[2] = z - zl
         # the venue bounds the path (velocity mode can push at its edge); its altitude floor
         # applies to setpoints, not to take-off and landing
-        if self.venue is not None:
-            cx, cy, cz = self.venue.clamp(pr[0], pr[1], pr[2])
-            if mode in ("takeoff", "landing"):
-                cz = min(pr[2], self.venue.max_altitude_m)
-            for i, c in ((0, cx), (1, cy), (2, cz)):
-                if c != pr[i]:
-                    pr[i] = c
-                    vr[i] = 0.0
+        venue = self.venue
+        if venue is not None:
+            if not 0.0 <= pr[0] <= venue.width_m:
+                pr[0] = min(max(pr[0], 0.0), venue.width_m)
+                vr[0] = 0.0
+            if not 0.0 <= pr[1] <= venue.height_m:
+                pr[1] = min(max(pr[1], 0.0), venue.height_m)
+                vr[1] = 0.0
+            floor = -math.inf if mode in ("takeoff", "landing") else venue.min_altitude_m
+            if not floor <= pr[2] <= venue.max_altitude_m:
+                pr[2] = min(max(pr[2], floor), venue.max_altitude_m)
+                vr[2] = 0.0
 
         # --- tracking: position P -> velocity PI -> acceleration ---------------------------
         # Horizontally the path's acceleration is fed forward and the vehicle is compared with
