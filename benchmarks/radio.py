@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -87,8 +86,11 @@ def ns3_speed(run: bool) -> tuple[dict[str, float] | None, str]:
         out = ref.read_text()
         source = "committed reference tests/data/ns3/speed.txt (not this run)"
     figures = {}
-    for m in re.finditer(r'"distance_m":\s*([\d.]+)[^}]*?"link_s_per_wall_s":\s*([\d.]+)', out):
-        figures[f"{float(m.group(1)):g}"] = float(m.group(2))
+    for line in out.splitlines():
+        if line.strip().startswith("{") and '"links"' in line:
+            for link in json.loads(line)["links"]:
+                figures[f"{float(link['distance_m']):g}"] = float(
+                    link["link_seconds_per_wall_second"])
     return (figures or None), source
 
 

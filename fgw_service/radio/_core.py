@@ -383,6 +383,67 @@ def minstrel_init(ri, rf, mi, mf, gi, mcfg, sample_table, now):
 
 
 # ------------------------------------------------------------------------------------------
+# Per-sample channel state
+# ------------------------------------------------------------------------------------------
+@njit(cache=True)
+def prepare_samples(dist, link_cfg, hdr_grid, mpdu_grid, ctrl_grid, ideal_num, ideal_den,
+                    want_ideal, det, p_hdr, p_mpdu, p_ctrl, ideal):
+    """Fill the per-sample arrays from the distances; returns the sum of the SNRs (dB).
+
+    ``link_cfg``: EIRP + rx gain (dBm), Friis constant (dB, loss = 20 log10 d + const), Friis
+    minimum loss (dB), noise (dBm), preamble detection on (1/0), MinimumRssi (dBm), preamble
+    SNR threshold (dB), SNR of grid index 0 (dB).  The grids are on 0.01 dB steps; the SNR is
+    rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
+    """
+    eirp = link_cfg[0]
+    const = link_cfg[1]
+    min_loss = link_cfg[2]
+    noise = link_cfg[3]
+    use_pd = link_cfg[4] != 0.0
+    min_rssi = link_cfg[5]
+    pd_thr = link_cfg[6]
+    grid0 = int(round(link_cfg[7] * 100.0))
+    n_grid = hdr_grid.shape[0]
+    n_rates = mpdu_grid.shape[1]
+    n_ctrl = ctrl_grid.shape[1]
+    total = 0.0
+    for i in range(dist.shape[0]):
+        d = dist[i]
+        if d > 0.0:
+            loss = 20.0 * np.log10(d) + const
+            if loss < min_loss:
+                loss = min_loss
+        else:
+            loss = min_loss
+        rssi = eirp - loss
+        snr = rssi - noise
+        total += snr
+        if use_pd:
+            det[i] = 1 if (rssi >= min_rssi and snr >= pd_thr) else 0
+        else:
+            det[i] = 1
+        g = int(np.floor(snr * 100.0 + 0.5)) - grid0
+        if g < 0:
+            g = 0
+        elif g >= n_grid:
+            g = n_grid - 1
+        p_hdr[i] = hdr_grid[g]
+        best = 0
+        best_v = -1.0
+        for r in range(n_rates):
+            p_mpdu[i, r] = mpdu_grid[g, r]
+            if want_ideal:
+                v = mpdu_grid[g, r] * ideal_num[r] / ideal_den[r]
+                if v > best_v:
+                    best_v = v
+                    best = r
+        ideal[i] = best
+        for k in range(n_ctrl):
+            p_ctrl[i, k] = ctrl_grid[g, k]
+    return total
+
+
+# ------------------------------------------------------------------------------------------
 # The link: EDCA, A-MPDU, Block Ack, per-MPDU losses, offered load
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)

@@ -406,6 +406,22 @@ class Link:
                                 + 10.0 * math.log10(d.FRIIS_SYSTEM_LOSS))
         self._eirp_dbm = p.tx_power_dbm + p.tx_gain_db + p.rx_gain_db
         self._noise_dbm = propagation.noise_power_dbm(p.bandwidth_hz, p.noise_figure_db)
+        self._link_cfg = np.array([
+            self._eirp_dbm, self._friis_const_db, d.FRIIS_MIN_LOSS_DB, self._noise_dbm,
+            0.0 if p.min_rssi_dbm is None else 1.0,
+            0.0 if p.min_rssi_dbm is None else float(p.min_rssi_dbm),
+            p.preamble_threshold_db, _SNR_GRID_MIN_DB])
+        self._buf_n = 0
+        self._alloc(16)
+
+    def _alloc(self, n: int) -> None:
+        n_r = len(self._rate_list)
+        self._det = np.zeros(n, dtype=np.uint8)
+        self._p_hdr = np.zeros(n)
+        self._p_mpdu = np.zeros((n, n_r))
+        self._p_ctrl = np.zeros((n, len(d.BASIC_OFDM_RATES_BPS)))
+        self._ideal = np.zeros(n, dtype=np.int64)
+        self._buf_n = n
 
     def _init_sample_table(self, n_cols: int) -> NDArray[np.int64]:
         """InitSampleTable: a random permutation of the 8 rate ids per column (ns-3's scheme)."""
@@ -457,34 +473,25 @@ class Link:
         if dt <= 0:
             raise ValueError(f"sample_interval_s: must be positive, got {sample_interval_s}")
         p = self.params
-        # Friis inline (same formula as propagation.rx_power_dbm, constants precomputed).
-        loss = 20.0 * np.log10(np.maximum(dist, 1e-300)) + self._friis_const_db
-        loss = np.maximum(loss, d.FRIIS_MIN_LOSS_DB)
-        if not dist.all():
-            loss[dist <= 0.0] = d.FRIIS_MIN_LOSS_DB
-        rssi = self._eirp_dbm - loss
-        snr = rssi - self._noise_dbm
-        if p.min_rssi_dbm is not None:
-            det = ((rssi >= p.min_rssi_dbm) & (snr >= p.preamble_threshold_db)).astype(np.uint8)
-        else:
-            det = np.ones(dist.size, dtype=np.uint8)
-        gidx = np.floor(snr * 100.0 + 0.5) - round(_SNR_GRID_MIN_DB * 100)
-        gidx = np.clip(gidx, 0, self._hdr_grid.shape[0] - 1).astype(np.int64)
-        p_hdr = self._hdr_grid[gidx]
-        p_mpdu = np.ascontiguousarray(self._mpdu_grid[gidx])
-        p_ctrl = np.ascontiguousarray(self._ctrl_grid[gidx])
-        if self._manager_kind == _core.MGR_IDEAL:
-            expect = p_mpdu * self._ideal_num / self._ideal_den
-            ideal = np.argmax(expect, axis=1).astype(np.int64)
-        else:
-            ideal = np.zeros(dist.size, dtype=np.int64)
+        n = dist.size
+        if self._buf_n < n:
+            self._alloc(n)
+        det = self._det[:n]
+        p_hdr = self._p_hdr[:n]
+        p_mpdu = self._p_mpdu[:n]
+        p_ctrl = self._p_ctrl[:n]
+        ideal = self._ideal[:n]
+        snr_sum = _core.prepare_samples(
+            dist, self._link_cfg, self._hdr_grid, self._mpdu_grid, self._ctrl_grid,
+            self._ideal_num, self._ideal_den, self._manager_kind == _core.MGR_IDEAL,
+            det, p_hdr, p_mpdu, p_ctrl, ideal)
         t0 = self._clock_s
         t1 = t0 + dist.size * dt
         out = np.zeros(4)
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
         while True:
             done = _core.run_link(
-                t0, t1, dt, dist.size, det, p_hdr, p_mpdu, p_ctrl, ideal,
+                t0, t1, dt, n, det, p_hdr, p_mpdu, p_ctrl, ideal,
                 self._ampdu_dur, self._single, self._max_n, self._ctrl_idx, self._ba,
                 self._ack, self._bar, self._mac_cfg, self._manager_kind, self._constant_rate,
                 p.minstrel_aggregate_samples,
@@ -496,15 +503,14 @@ class Link:
             self._ms[_core.M_RNG_POS] = 0
         self._clock_s = t1
         n_mcs = 8 * p.spatial_streams
-        mcs_hist = np.zeros(n_mcs, dtype=np.int64)
-        np.add.at(mcs_hist, self._mcs_of_rate, hist)
+        mcs_hist = np.bincount(self._mcs_of_rate, weights=hist, minlength=n_mcs)
         duration = t1 - t0
         delivered = int(out[0])
         return IntervalReport(
             duration_s=duration,
             delivered_bytes=delivered,
             throughput_mbps=delivered * 8.0 / duration / 1e6,
-            mean_snr_db=float(snr.sum() / snr.size),
+            mean_snr_db=snr_sum / n,
             mcs_histogram=tuple(int(x) for x in mcs_hist),
             mpdus_sent=int(out[2]),
             mpdus_delivered=int(out[1]),
