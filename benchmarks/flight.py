@@ -120,6 +120,63 @@ def _speed_fleet(seconds: float) -> float:
     return seconds / wall  # fleet-seconds per wall-second (each vehicle advanced that much)
 
 
+def _inner_loop_cost(n: int) -> dict[str, float]:
+    """What the attitude/rate loops would cost in Python at the JSBSim rate, per simulated s.
+
+    The shipped design runs them as JSBSim FCS XML inside ``FGFDMExec.run()``; the alternative
+    is a Python function at every JSBSim step reading the attitude and rates, running the same
+    P and PID laws and mixer, and writing four rotor commands. This times such a function
+    (the same arithmetic, written to the same properties' inputs) against ``run()`` itself.
+    """
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
+    fdm = v._fdm
+    state = {"ip": 0.0, "iq": 0.0, "ir": 0.0, "ep": 0.0, "eq": 0.0}
+    dt = 1.0 / v.sim_rate_hz
+
+    def python_inner_step() -> None:
+        phi = fdm["attitude/phi-rad"]
+        theta = fdm["attitude/theta-rad"]
+        psi = fdm["attitude/psi-rad"]
+        p = fdm["velocities/p-rad_sec"]
+        q = fdm["velocities/q-rad_sec"]
+        r = fdm["velocities/r-rad_sec"]
+        pc = max(-4.0, min(4.0, 6.0 * (fdm["fcs/fgw/roll-cmd-rad"] - phi)))
+        qc = max(-4.0, min(4.0, 6.0 * (fdm["fcs/fgw/pitch-cmd-rad"] - theta)))
+        e = fdm["fcs/fgw/heading-cmd-rad"] - psi
+        rc = max(-1.5, min(1.5, 3.0 * math.atan2(math.sin(e), math.cos(e))))
+        ep, eq, er = pc - p, qc - q, rc - r
+        state["ip"] += 10.0 * ep * dt
+        state["iq"] += 10.0 * eq * dt
+        state["ir"] += 2.0 * er * dt
+        lt = 0.019 * (25.0 * ep + state["ip"] + 0.25 * (ep - state["ep"]) / dt)
+        mt = 0.019 * (25.0 * eq + state["iq"] + 0.25 * (eq - state["eq"]) / dt)
+        nt = 0.0252 * (8.0 * er + state["ir"])
+        state["ep"], state["eq"] = ep, eq
+        c = 0.25 * fdm["fcs/fgw/thrust-cmd-n"]
+        lr, mr, nr = lt / 0.6604, mt / 0.6604, nt / 0.064
+        for name, val in (("fr", c - lr + mr + nr), ("al", c + lr - mr + nr),
+                          ("fl", c + lr + mr - nr), ("ar", c - lr - mr - nr)):
+            fdm[f"fcs/fgw/{name}-python-n"] = min(max(val, 0.0), 8.0)
+
+    run = fdm.run
+    best_run = best_py = math.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            run()
+        best_run = min(best_run, (time.perf_counter() - t0) / n)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            python_inner_step()
+        best_py = min(best_py, (time.perf_counter() - t0) / n)
+    return {
+        "jsbsim_step_us": best_run * 1e6,
+        "python_inner_step_us": best_py * 1e6,
+        "python_inner_ms_per_sim_s": best_py * v.sim_rate_hz * 1e3,
+        "jsbsim_ms_per_sim_s": best_run * v.sim_rate_hz * 1e3,
+    }
+
+
 def _reset_cost(n: int) -> dict[str, float]:
     v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
     t0 = time.perf_counter()
@@ -187,6 +244,7 @@ def main() -> None:
     single = _speed_single(seconds)
     fleet = _speed_fleet(seconds / 3.0)
     reset = _reset_cost(200)
+    inner = _inner_loop_cost(4000)
     print("\nSpeed at the defaults (JSBSim 80 Hz, control 40 Hz), simulated s per wall s")
     print(f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x"
           f"  ({single['hover_x_cpu']:.0f} x per CPU second)")
@@ -196,6 +254,12 @@ def main() -> None:
           f" {3 * fleet:8.0f} x per vehicle")
     print(f"  reset: {reset['reset_ms']:.3f} ms; new vehicle (XML load): "
           f"{reset['new_vehicle_ms']:.2f} ms ({reset['new_vehicle_ms'] / reset['reset_ms']:.0f}x)")
+    print("\nInner loops: JSBSim XML (inside run()) against the same loops in Python, per step")
+    print(f"  FGFDMExec.run() with the XML attitude/rate FCS: {inner['jsbsim_step_us']:6.2f} us"
+          f"  = {inner['jsbsim_ms_per_sim_s']:.2f} ms per simulated s")
+    print(f"  the same loops as a Python function:            "
+          f"{inner['python_inner_step_us']:6.2f} us  = "
+          f"{inner['python_inner_ms_per_sim_s']:.2f} ms per simulated s, on top")
     figures = {
         "benchmark": "flight",
         "sim_rate_hz": 80.0,
@@ -208,6 +272,7 @@ def main() -> None:
         "fleet3_per_vehicle_x_realtime": 3 * fleet,
         "reset_ms": reset["reset_ms"],
         "new_vehicle_ms": reset["new_vehicle_ms"],
+        "inner_loops": inner,
         "integration_rate": rates,
         "control_rate": controls,
     }
