@@ -25,6 +25,10 @@ class Trajectory:
     times_s: np.ndarray
     positions_m: np.ndarray
 
+    def __iter__(self) -> Iterator[np.ndarray]:
+        """Unpack as ``times_s, positions_m = fleet.advance(...)``."""
+        return iter((self.times_s, self.positions_m))
+
     def distances_m(self, i: int, j: int) -> np.ndarray:
         """Distance between vehicles ``i`` and ``j`` at every sample, shape (n_samples,)."""
         return np.linalg.norm(self.positions_m[:, i] - self.positions_m[:, j], axis=-1)

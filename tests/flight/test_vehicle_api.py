@@ -247,6 +247,10 @@ def test_fleet_shares_one_clock_and_samples_the_flown_paths(venue) -> None:
     x0 = traj.positions_m[:, 0, 0]
     assert np.all(np.diff(x0) >= -1e-9) and 100.0 < x0[-1] < 105.0  # accelerating, not teleported
     assert traj.distances_m(0, 1).shape == (10,)
+    gap = traj.positions_m[:, 0] - traj.positions_m[:, 1]
+    np.testing.assert_allclose(traj.distances_m(0, 1), np.linalg.norm(gap, axis=1))
+    times, positions = traj
+    assert times is traj.times_s and positions is traj.positions_m
     traj = fleet.advance(duration_s=9.0, sample_interval_s=0.5)
     assert traj.positions_m.shape == (18, 3, 3)
     assert traj.positions_m[-1, 0, 0] == pytest.approx(125.0, abs=1.0)
