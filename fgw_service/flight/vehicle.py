@@ -289,6 +289,12 @@ class Multirotor:
         self._heading_rad = math.radians(heading_deg)
 
         fdm = self._fdm
+        # Still air while the initial conditions are set and JSBSim re-initialises, so that the
+        # previous episode's wind cannot enter the new initial state.
+        fdm["atmosphere/turb-type"] = 0
+        for prop in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps",
+                     "atmosphere/wind-down-fps"):
+            fdm[prop] = 0.0
         lat_deg, lon_deg, alt_m = (float(v) for v in self.home.enu_to_geodetic((x, y, z)))
         fdm["ic/lat-geod-deg"] = lat_deg
         fdm["ic/long-gc-deg"] = lon_deg
@@ -300,7 +306,6 @@ class Multirotor:
         for prop in ("ic/vn-fps", "ic/ve-fps", "ic/vd-fps", "ic/p-rad_sec", "ic/q-rad_sec",
                      "ic/r-rad_sec"):
             fdm[prop] = 0.0
-        fdm["atmosphere/turb-type"] = 0
         fdm.reset_to_initial_conditions(0)
         self._gravity_mps2 = fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
 

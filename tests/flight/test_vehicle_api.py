@@ -198,7 +198,7 @@ def test_reset_reuses_the_model_and_reproduces_the_flight(venue) -> None:
     np.testing.assert_allclose(v.state.position_m, [200.0, 200.0, 40.0], atol=1e-6)
     v.set_position_target((240.0, 230.0, 45.0))
     v.advance(8.0)
-    np.testing.assert_allclose(v.state.position_m, first, atol=1e-9)
+    np.testing.assert_array_equal(v.state.position_m, first)  # bit for bit, in still air
     v.reset(start_m=(10.0, 20.0, 0.0), airborne=False)
     assert v.state.landed and not v.armed
 
