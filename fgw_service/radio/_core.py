@@ -90,7 +90,9 @@ M_BAR_PENDING = 2
 M_BACKOFF = 3
 M_RNG_POS = 4
 M_BAR_RETRIES = 5
-N_MS = 6
+M_BAR_N = 6  # MPDUs of the A-MPDU whose BlockAck was missed
+M_BAR_NOK = 7  # of which the receiver got
+N_MS = 8
 
 # MAC float state.
 T_NEXT = 0  # end of the previous exchange (the medium is idle from here)
@@ -517,10 +519,17 @@ def run_link(
                 ms[M_CW] = cw_min
                 ms[M_BAR_PENDING] = 0
                 ms[M_BAR_RETRIES] = 0
+                if manager == MGR_MINSTREL:
+                    # The BlockAck answering the BlockAckReq reports the in-flight MPDUs
+                    # (HtFrameExchangeManager::ReceiveMpdu -> ReportAmpduTxStatus).
+                    _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, ms[M_BAR_NOK],
+                                  ms[M_BAR_N] - ms[M_BAR_NOK], end)
             else:
                 end = access + bar_dur[rate] + sifs + slot + timeout_extra
                 ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
                 ms[M_BAR_RETRIES] += 1
+                if manager == MGR_MINSTREL:
+                    _report_data_failed(ri, mi)  # BlockAckTimeout of the BlockAckReq
                 if ms[M_BAR_RETRIES] >= 7:
                     ms[M_BAR_PENDING] = 0
                     ms[M_BAR_RETRIES] = 0
@@ -558,6 +567,8 @@ def run_link(
                 if aggregate:
                     ms[M_BAR_PENDING] = 1
                     ms[M_BAR_RETRIES] = 0
+                    ms[M_BAR_N] = n
+                    ms[M_BAR_NOK] = n_ok
             if manager == MGR_MINSTREL:
                 if aggregate:
                     if resp_ok:
