@@ -87,6 +87,7 @@ def build_server(
     from sitl.world import SitlWorld
 
     world = SitlWorld.from_scenario(scenario, seed=seed, airborne=airborne)
+    world.warm_up()
     geo = GeoFrame.from_home(scenario.venue.home)
     limits = flight_limits(scenario)
     vehicles = []

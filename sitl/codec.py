@@ -174,13 +174,14 @@ class MavParser:
                 out.dropped.append(str(getattr(m, "reason", "bad data")))
                 out.dropped_bytes += len(getattr(m, "data", b""))
             elif isinstance(m, mavlink2.MAVLink_unknown):
-                out.dropped.append(f"unknown message id {m.get_msgId()}")
-                out.dropped_bytes += len(m.get_msgbuf())
+                msg_id = m.get_type().rpartition("_")[2]  # "UNKNOWN_<id>"
+                out.dropped.append(f"unknown message id {msg_id}")
+                out.dropped_bytes += len(getattr(m, "data", b""))
             else:
                 out.messages.append(m)
         leftover = self.mav.buf_len()
         if leftover > 0:
-            out.dropped.append(f"truncated packet ({leftover} bytes)")
+            out.dropped.append("truncated packet")
             out.dropped_bytes += leftover
         self._reset()
         return out

@@ -24,7 +24,7 @@ import os
 import selectors
 import socket
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,6 +127,8 @@ class SitlServer:
             self._record = open(Path(log_dir) / "sitl_record.jsonl", "a", encoding="utf-8")  # noqa: SIM115
         self.ticks = 0
         self.last_radio: Any = None
+        #: The last hour of radio seconds (reports and the distances they came from).
+        self.radio_history: deque = deque(maxlen=3600)
 
     # ------------------------------------------------------------------ sockets
     def open(self) -> list[tuple[str, str, int]]:
@@ -142,6 +144,10 @@ class SitlServer:
                 self.close()
                 raise OSError(f"cannot bind {self.host}:{port} for {v.config.name}: {exc}") from exc
             sock.setblocking(False)
+            try:  # room for bursts between two ticks (the kernel drops what does not fit)
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            except OSError:
+                pass
             ep = Endpoint(v, sock, (self.host, port))
             self.endpoints.append(ep)
             self._selector.register(sock, selectors.EVENT_READ, ep)
@@ -256,6 +262,7 @@ class SitlServer:
 
     def _publish_radio(self, radio: Any) -> None:
         self.last_radio = radio
+        self.radio_history.append(radio)
         per_vehicle: dict[int, dict[str, float]] = {}
         for (_src, dst), report, d in zip(self.world.link_ends, radio.reports, radio.distances_m,
                                          strict=True):
@@ -313,12 +320,12 @@ class SitlServer:
         self._last_drop_log = now
         for ep in self.endpoints:
             if ep.drops:
-                summary = ", ".join(f"{n} x {what}" for what, n in ep.drops.most_common(8))
+                summary = ", ".join(f"{n} x {what}" for what, n in ep.drops.most_common(20))
                 log.warning("%s: dropped input: %s", ep.vehicle.config.name, summary)
                 ep.drops.clear()
             if ep.vehicle.counters:
                 summary = ", ".join(f"{n} x {what}" for what, n in
-                                    Counter(ep.vehicle.counters).most_common(8))
+                                    Counter(ep.vehicle.counters).most_common(20))
                 log.info("%s: ignored: %s", ep.vehicle.config.name, summary)
                 ep.vehicle.counters.clear()
 
@@ -331,6 +338,10 @@ def _short(reason: str) -> str:
         return "unsigned or wrongly signed packet"
     if "prefix" in reason.lower():
         return "garbage bytes"
+    if "incompat_flags" in reason:
+        return "invalid incompat_flags"
+    if "length" in reason.lower():
+        return "bad length"
     return reason[:60]
 
 

@@ -91,6 +91,10 @@ _ACC_IGNORE = 0b111 << 6
 #: How long a repeated command (same sender, command and parameters) is answered from the
 #: cache instead of being executed again; MAVSDK resends 4 times 0.5 s apart (wall seconds).
 COMMAND_REPEAT_WINDOW_S = 3.0
+#: The commands whose second execution would answer differently (a take-off already under way
+#: is "already flying"); every other command is idempotent when simply executed again (arming
+#: an armed vehicle, the current mode, a message request that must be answered again).
+_CACHED_COMMANDS = frozenset({int(Cmd.NAV_TAKEOFF), int(Cmd.MISSION_START)})
 #: A mission upload whose next item does not come within this many wall seconds is re-requested,
 #: at most ``_UPLOAD_RETRIES`` times, then cancelled (ArduPilot's MISSION_ITEM_TIMEOUT is 2 s).
 _UPLOAD_TIMEOUT_S = 2.0
@@ -357,7 +361,7 @@ class CopterVehicle:
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         key = (src, command, frame, tuple(_finite_or_nan_key(p) for p in params))
         now = self._wall()
-        cached = self._cmd_cache.get(key)
+        cached = self._cmd_cache.get(key) if command in _CACHED_COMMANDS else None
         if cached is not None and now - cached[0] <= COMMAND_REPEAT_WINDOW_S:
             self._ack(command, cached[1], src)  # a repeat: same answer, not executed again
             return
@@ -370,7 +374,8 @@ class CopterVehicle:
             result = RESULT_FAILED
         self._cmd_cache = {k: v for k, v in self._cmd_cache.items()
                            if now - v[0] <= COMMAND_REPEAT_WINDOW_S}
-        self._cmd_cache[key] = (now, result)
+        if command in _CACHED_COMMANDS:
+            self._cmd_cache[key] = (now, result)
         # The ack goes first; what the command produced (STATUSTEXT, a requested message)
         # follows, as ArduPilot queues those behind its immediate COMMAND_ACK.
         produced = self.outbox[mark:]

@@ -13,6 +13,7 @@ the failure is returned to the caller to be reported, and every other vehicle fl
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 from collections.abc import Sequence
@@ -106,6 +107,14 @@ class SitlWorld:
         )
         self.world = world
         return self
+
+    def warm_up(self) -> None:
+        """Run a throw-away copy of every link once, so that the radio kernel's just-in-time
+        compilation (seconds) happens before the vehicles are served, not in the middle of the
+        first simulated second, when it would silence every heartbeat."""
+        for link in self.links:
+            copy.deepcopy(link).advance(np.full(self._samples_per_radio, 100.0),
+                                        SAMPLE_INTERVAL_S)
 
     def positions_m(self) -> np.ndarray:
         """Every UAV's position now, shape (n, 3), venue ENU metres."""

@@ -10,10 +10,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from pymavlink import mavutil
 
 import sitl.codec  # noqa: F401  (sets MAVLINK20=1 before mavutil loads its dialect)
 from fgw_service.config import load_scenario
-from pymavlink import mavutil
 from sitl.cli import build_server
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 import pytest
-
 from pymavlink import mavutil
+
 from tests.sitl.conftest import Client, start_sitl
 
 pytestmark = pytest.mark.timeout(60)
