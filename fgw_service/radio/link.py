@@ -29,7 +29,7 @@ Model, per channel access (event-driven per TXOP, saturated or not):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from functools import lru_cache
 
 import numpy as np
@@ -202,7 +202,6 @@ class IntervalReport:
     mpdus_delivered: int = 0
     exchanges: int = 0
     mean_distance_m: float = 0.0
-    extra: dict[str, float] = field(default_factory=dict)
 
     @property
     def dominant_mcs(self) -> int | None:
