@@ -14,13 +14,20 @@ See docs/flight.md for the model, the controller, its gains and the measured fig
 from fgw_service.flight.fleet import Fleet, Trajectory
 from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu
 from fgw_service.flight.settings import ControllerGains, FlightLimits, Venue, WindSettings
-from fgw_service.flight.vehicle import CommandRefused, Multirotor, VehicleState, Waypoint
+from fgw_service.flight.vehicle import (
+    CommandRefused,
+    FlightModelError,
+    Multirotor,
+    VehicleState,
+    Waypoint,
+)
 
 __all__ = [
     "CommandRefused",
     "ControllerGains",
     "Fleet",
     "FlightLimits",
+    "FlightModelError",
     "GeoFrame",
     "Multirotor",
     "Trajectory",

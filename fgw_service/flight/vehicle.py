@@ -27,7 +27,7 @@ from fgw_service.flight.settings import (
     WindSettings,
 )
 
-__all__ = ["Multirotor", "VehicleState", "Waypoint", "CommandRefused"]
+__all__ = ["Multirotor", "VehicleState", "Waypoint", "CommandRefused", "FlightModelError"]
 
 # fgw_quad's figures (models/aircraft/fgw_quad/fgw_quad.xml); the controller needs mass and the
 # thrust ceiling.
@@ -44,6 +44,10 @@ _TAKEOFF_LEASH_M = 0.5
 
 class CommandRefused(RuntimeError):
     """A command the vehicle cannot carry out in its present state (the reason is the message)."""
+
+
+class FlightModelError(RuntimeError):
+    """The flight model's state stopped being finite: the vehicle cannot be flown on."""
 
 
 @dataclass(frozen=True)
@@ -612,6 +616,11 @@ class Multirotor:
         phi = fdm["attitude/phi-rad"]
         theta = fdm["attitude/theta-rad"]
         psi = fdm["attitude/psi-rad"]
+        if not math.isfinite(x + y + z + vx + vy + vz + phi + theta + psi):
+            raise FlightModelError(
+                f"{self.name}: JSBSim's state is no longer finite at t = {self._time_s:.3f} s "
+                f"(position {x}, {y}, {z}; velocity {vx}, {vy}, {vz})"
+            )
         mode = self._mode
         pr = self._pr
         vr = self._vr

@@ -323,3 +323,13 @@ def test_hover_throttle_and_airspeed_in_wind(venue) -> None:
     windy.advance(10.0)
     assert windy.state.airspeed_mps == pytest.approx(6.0, abs=0.1)
     assert windy.state.speed_mps < 0.05
+
+
+def test_a_broken_flight_model_is_reported_not_flown_on(venue) -> None:
+    from fgw_service.flight import FlightModelError
+
+    v = Multirotor(name="fgw", start_m=(500.0, 500.0, 40.0), venue=venue)
+    v.advance(1.0)
+    v._fdm["atmosphere/wind-north-fps"] = float("nan")  # poison JSBSim's air
+    with pytest.raises(FlightModelError, match="fgw: JSBSim's state is no longer finite"):
+        v.advance(1.0)
