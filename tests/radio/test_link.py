@@ -156,3 +156,13 @@ def test_bad_link_inputs_raise_naming_the_parameter():
         link.advance([], 0.1)
     with pytest.raises(ValueError, match="sample_interval_s"):
         link.advance([10.0], 0.0)
+
+
+def test_options_short_gi_and_two_streams():
+    long_gi = _settle(Link(LinkParams(), "constant", constant_mcs=7, seed=1), 20.0)
+    short_gi = _settle(Link(LinkParams(short_guard_interval=True), "ideal", seed=1), 20.0)
+    assert short_gi.throughput_mbps > long_gi.throughput_mbps * 1.05
+    two = _settle(Link(LinkParams(spatial_streams=2), "minstrel-ht", seed=1,
+                       offered_load_mbps=200.0), 20.0)
+    assert len(two.mcs_histogram) == 16 and two.dominant_mcs == 15
+    assert two.throughput_mbps > 100.0
