@@ -82,8 +82,9 @@ class VehicleState:
         time_s: simulation time.
         position_m: venue ENU position (x east, y north, z up), metres, shape (3,).
         velocity_mps: ENU velocity, m/s, shape (3,).
-        attitude_rad: (roll, pitch, yaw); yaw is the heading, clockwise from north (MAVLink's
-            ATTITUDE convention), roll right-wing-down and pitch nose-up positive.
+        attitude_rad: (roll, pitch, yaw); yaw is the heading, clockwise from north, in
+            [-pi, pi] (MAVLink's ATTITUDE convention), roll right-wing-down and pitch nose-up
+            positive.
         angular_rate_rps: body rates (p, q, r), rad/s.
         armed: motors armed.
         landed: resting on the ground.
@@ -833,7 +834,7 @@ class Multirotor:
             position_m=np.array((x, y, z)),
             velocity_mps=np.array(vel),
             attitude_rad=(fdm["attitude/phi-rad"], fdm["attitude/theta-rad"],
-                          fdm["attitude/psi-rad"]),
+                          math.remainder(fdm["attitude/psi-rad"], 2.0 * math.pi)),
             angular_rate_rps=(fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"],
                               fdm["velocities/r-rad_sec"]),
             armed=self._armed,

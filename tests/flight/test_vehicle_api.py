@@ -292,8 +292,7 @@ def test_limits_can_change_in_flight_and_heading_can_be_set(venue) -> None:
         v.limits = {"max_speed_mps": 3.0}  # type: ignore[assignment]
     v.set_heading_target(-90.0)
     v.advance(5.0)
-    yaw = v.state.attitude_rad[2]  # JSBSim reports headings in [0, 2 pi)
-    assert math.remainder(yaw + math.pi / 2, 2 * math.pi) == pytest.approx(0.0, abs=0.02)
+    assert v.state.attitude_rad[2] == pytest.approx(-math.pi / 2, abs=0.02)  # MAVLink's range
     with pytest.raises(ValueError, match="heading_deg"):
         v.set_heading_target(float("nan"))
 
