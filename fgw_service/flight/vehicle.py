@@ -261,7 +261,8 @@ class Multirotor:
         seed: int | np.random.Generator | None = None,
         heading_deg: float | None = None,
     ) -> None:
-        """Put the vehicle back at a start, re-using the loaded JSBSim model (cheap: ~0.1 ms).
+        """Put the vehicle back at a start, re-using the loaded JSBSim model (~0.3 ms, against
+        ~2-3 ms for a new vehicle; docs/flight.md, "Speed").
 
         Arguments left None keep their previous values; ``seed`` re-seeds the generator.
         """
@@ -802,7 +803,8 @@ class Multirotor:
         fdm["fcs/fgw/thrust-cmd-n"] = 0.0
         fdm["fcs/fgw/roll-cmd-rad"] = 0.0
         fdm["fcs/fgw/pitch-cmd-rad"] = 0.0
-        # Let the airframe come to rest on its skids before the physics is frozen.
+        # Let the airframe come to rest on its skids before the physics is frozen (bookkeeping
+        # outside the vehicle's clock: a landed vehicle does not move, so no one can tell).
         for _ in range(int(0.5 * self.sim_rate_hz)):
             self._run()
         x, y, z = self._read_position()
