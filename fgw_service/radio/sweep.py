@@ -125,19 +125,16 @@ def time_to_fraction(rows: list[tuple[float, float]], at_s: float, fraction: flo
                      settle_s: float = 5.0) -> float:
     """Seconds after ``at_s`` until the throughput first reaches ``fraction`` of the new level.
 
-    The new steady level is the mean over the last ``settle_s`` seconds. For a degradation
-    (new level below the old) the time is until the throughput first falls to within
-    ``(2 - fraction)`` of the new level, i.e. within 10 % above it for the default.
+    The new steady level is the mean over the last ``settle_s`` seconds; the time is that of
+    the start of the first bin at or after ``at_s`` whose throughput is at least ``fraction``
+    of it. The same rule serves both directions: after an improvement it measures the climb,
+    after a degradation the recovery from the losses the old, too fast rate causes (a
+    degradation without such a dip gives 0).
     """
     t = np.array([r[0] for r in rows])
     y = np.array([r[1] for r in rows])
-    after = t >= at_s - 1e-9
     level = float(np.mean(y[t >= t[-1] - settle_s + 1e-9]))
-    before = float(np.mean(y[(t < at_s - 1e-9) & (t >= at_s - settle_s - 1e-9)]))
-    if level >= before:
-        hit = np.flatnonzero(after & (y >= fraction * level))
-    else:
-        hit = np.flatnonzero(after & (y <= (2.0 - fraction) * level))
+    hit = np.flatnonzero((t >= at_s - 1e-9) & (y >= fraction * level))
     if hit.size == 0:
         return float("inf")
     return float(t[hit[0]] - at_s)
