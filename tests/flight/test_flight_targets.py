@@ -106,3 +106,32 @@ def test_random_setpoints_in_all_three_axes_keep_5_m_above_ground() -> None:
         assert np.all(np.isfinite(rec))
         worst_agl = min(worst_agl, rec[:, 6].min())
     assert worst_agl >= 5.0
+
+
+def test_600_s_of_random_setpoints_in_wind_and_turbulence() -> None:
+    """8 m/s wind with moderate turbulence (MIL-F-8785C: 30 kt at 20 ft, gusts of several m/s):
+    no divergence, never below 5 m, lean within ANGLE_MAX; gusts may push the ground speed past
+    the path's limit (no autopilot prevents that), but not far, and the hover point is held."""
+    from fgw_service.flight import WindSettings
+
+    rng = np.random.default_rng(11)
+    limits = FlightLimits()
+    wind = WindSettings(speed_mps=8.0, from_deg=225.0, turbulence="moderate")
+    v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue(), limits=limits, wind=wind, seed=4)
+    worst_agl, worst_tilt, worst_speed = math.inf, 0.0, 0.0
+    for _ in range(60):
+        target = (rng.uniform(0, 1000), rng.uniform(0, 1000), 40.0)
+        v.set_position_target(target)
+        rec = _fly(v, 10.0, dt=0.1)
+        assert np.all(np.isfinite(rec))
+        worst_agl = min(worst_agl, rec[:, 6].min())
+        worst_tilt = max(worst_tilt, rec[:, 5].max())
+        worst_speed = max(worst_speed, rec[:, 4].max())
+    assert worst_agl >= 5.0
+    assert worst_tilt <= limits.max_tilt_deg + 0.5
+    assert worst_speed <= 1.15 * limits.max_speed_mps
+    v.set_position_target((500.0, 500.0, 40.0))
+    v.advance(90.0)
+    rec = _fly(v, 30.0, dt=0.1)
+    err = np.linalg.norm(rec[:, 1:4] - [500.0, 500.0, 40.0], axis=1)
+    assert err.max() < 1.0
