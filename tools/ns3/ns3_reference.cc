@@ -954,6 +954,18 @@ ModeFacts(const LinkSettings& s)
     std::cout << "  max_ppdu_time_ht_mf_us = " << GetPpduMaxTime(WIFI_PREAMBLE_HT_MF).GetMicroSeconds() << "\n";
     std::cout << "  max_psdu_size_ht = " << WifiPhy::GetMaxPsduSize(WIFI_MOD_CLASS_HT) << "\n";
     std::cout << "  noise_dbm_20mhz_nf7 = " << NoiseDbm(20e6, 7.0) << "\n";
+    // Friis at tiny distances (ns-3 never returns more than tx power - MinLoss).
+    for (double f : {2.412e9, 5.15e9})
+    {
+        LinkSettings near = s;
+        near.friisFrequencyHz = f;
+        near.txPowerDbm = 16.0206;
+        for (double d : {0.0, 0.01, 0.1, 0.5, 1.0, 10.0})
+        {
+            std::cout << "  friis_" << f / 1e9 << "ghz_rx_dbm_at_" << d << "m_from_16.0206dbm = "
+                      << ComputedSnrDb(near, d) + NoiseDbm(20e6, near.rxNoiseFigureDb) << "\n";
+        }
+    }
     std::cout << "  mpdu_buffer_size = " << mac->GetMpduBufferSize() << "\n";
     std::cout << "  short_guard_interval_supported = "
               << dev->GetHtConfiguration()->GetShortGuardIntervalSupported() << "\n";
