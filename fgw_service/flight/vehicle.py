@@ -302,6 +302,11 @@ class Multirotor:
                      "atmosphere/wind-down-fps"):
             fdm[prop] = 0.0
         lat_deg, lon_deg, alt_m = (float(v) for v in self.home.enu_to_geodetic((x, y, z)))
+        # JSBSim derives each initial-condition setting from the ones before, so round-off
+        # depends on the previous episode's values: first a fixed point, then the start.
+        for prop in ("ic/lat-geod-deg", "ic/long-gc-deg", "ic/terrain-elevation-ft",
+                     "ic/h-agl-ft", "ic/psi-true-rad", "ic/phi-rad", "ic/theta-rad"):
+            fdm[prop] = 0.0
         fdm["ic/lat-geod-deg"] = lat_deg
         fdm["ic/long-gc-deg"] = lon_deg
         fdm["ic/terrain-elevation-ft"] = self.home.alt_m * FT_PER_M

@@ -332,3 +332,26 @@ def test_a_broken_flight_model_is_reported_not_flown_on(venue) -> None:
     v._fdm["atmosphere/wind-north-fps"] = float("nan")  # poison JSBSim's air
     with pytest.raises(FlightModelError, match="fgw: JSBSim's state is no longer finite"):
         v.advance(1.0)
+
+
+@pytest.mark.parametrize("turbulence", ["none", "moderate"])
+def test_a_reset_vehicle_flies_bit_for_bit_as_a_fresh_one_in_wind(venue, turbulence) -> None:
+    wind = WindSettings(speed_mps=5.0, from_deg=30.0, turbulence=turbulence)
+
+    def fly(v: Multirotor) -> np.ndarray:
+        v.set_position_target((240.0, 230.0, 45.0))
+        v.advance(8.0)
+        return v.state.position_m.copy()
+
+    fresh = fly(Multirotor(start_m=(200.0, 200.0, 40.0), venue=venue, seed=1, wind=wind))
+    used = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue, seed=99, wind=wind)
+    used.set_velocity_target((8.0, 3.0, 1.0))
+    used.advance(3.3)
+    used.reset(start_m=(200.0, 200.0, 40.0), seed=1)
+    np.testing.assert_array_equal(fly(used), fresh)
+    pad = Multirotor(start_m=(500.0, 500.0, 0.0), airborne=False, venue=venue, seed=5, wind=wind)
+    pad.arm()
+    pad.takeoff(20.0)
+    pad.advance(13.7)
+    pad.reset(start_m=(200.0, 200.0, 40.0), airborne=True, seed=1)
+    np.testing.assert_array_equal(fly(pad), fresh)
