@@ -294,17 +294,25 @@ class CopterVehicle:
         """The airframe's true state."""
         return self.airframe.state
 
+    # The airframe's cheap accessors (Multirotor's ``armed``/``landed`` properties and
+    # ``position_m()``) are used when it has them: building a full state reads ~20 JSBSim
+    # properties, and the autopilot asks these every tick.
     @property
     def armed(self) -> bool:
         """True when the motors are armed."""
-        return bool(self.airframe.state.armed)
+        value = getattr(self.airframe, "armed", None)
+        return value if isinstance(value, bool) else bool(self.airframe.state.armed)
 
     @property
     def landed(self) -> bool:
         """True when the vehicle is on the ground."""
-        return bool(self.airframe.state.landed)
+        value = getattr(self.airframe, "landed", None)
+        return value if isinstance(value, bool) else bool(self.airframe.state.landed)
 
     def _pos(self) -> np.ndarray:
+        fast = getattr(self.airframe, "position_m", None)
+        if callable(fast):
+            return np.asarray(fast(), dtype=float)
         return np.asarray(self.airframe.state.position_m, dtype=float)
 
     def _home_amsl_m(self) -> float:
@@ -1002,7 +1010,6 @@ class CopterVehicle:
         if self.failed is not None:
             return
         self._upload_timeouts()
-        st = self.state
         p = self._pos()
         if self.armed and self._takeoff_alt_m is not None and not self._landing:
             if p[2] >= self._takeoff_alt_m - _TAKEOFF_DONE_M:
@@ -1014,14 +1021,14 @@ class CopterVehicle:
             if self.mode == CopterMode.AUTO:
                 self._mission_finished()
             return
-        self._auto_disarm(st)
+        self._auto_disarm()
         self._fence_check(p)
         if self.mode == CopterMode.RTL:
             self._rtl_step(p)
         elif self.mode == CopterMode.AUTO and self._auto_running:
             self._auto_step(p)
 
-    def _auto_disarm(self, st: Any) -> None:
+    def _auto_disarm(self) -> None:
         delay = self.params.get("DISARM_DELAY")
         if not (self.armed and self.landed and delay > 0) or self._takeoff_alt_m is not None:
             self._armed_sim_s = self.sim_time_s
@@ -1219,7 +1226,7 @@ class CopterVehicle:
     def telemetry(self, sim_time_s: float) -> None:
         """Queue the heartbeat and every stream that is due at ``sim_time_s``."""
         self.sim_time_s = float(sim_time_s)
-        self._update_rates()
+        self._tick_cache = None
         if self.sim_time_s >= self._next_heartbeat_s:
             self._send_heartbeat()
             self._next_heartbeat_s += 1.0
@@ -1234,6 +1241,14 @@ class CopterVehicle:
         for _ in range(min(_PARAMS_PER_STEP, len(self._param_queue))):
             self._send_param(self._param_queue.pop(0))
 
+    def _tick_state(self) -> Any:
+        """The airframe's state, built once per telemetry tick (it reads ~20 JSBSim values)."""
+        cached = getattr(self, "_tick_cache", None)
+        if cached is None or cached[0] != self.sim_time_s:
+            cached = (self.sim_time_s, self.airframe.state)
+            self._tick_cache = cached
+        return cached[1]
+
     def publish_named_values(self, values: dict[str, float]) -> None:
         """Send NAMED_VALUE_FLOATs now (the radio emulation's once-a-second metrics)."""
         for name, value in values.items():
@@ -1242,7 +1257,7 @@ class CopterVehicle:
                        float(value))
 
     def _update_rates(self) -> None:
-        att = np.asarray(self.state.attitude_rad, dtype=float)
+        att = np.asarray(self._tick_state().attitude_rad, dtype=float)
         t = self.sim_time_s
         if self._last_att is not None and t > self._last_att[0]:
             d = att - self._last_att[1]
@@ -1301,14 +1316,29 @@ class CopterVehicle:
         self._send("sys_status", present, enabled, health, 0, 65535, -1, -1, 0, 0, 0, 0, 0, 0)
 
     def _geo_now(self) -> tuple[float, float, float]:
-        lat, lon, alt = self.geo.enu_to_geodetic(self._pos())
-        return float(lat), float(lon), float(alt)
+        """Latitude, longitude (deg) and altitude (m) now, computed once per tick.
+
+        The flight model's own geodetic position (JSBSim integrates in WGS-84, and its venue
+        position is derived from it with the same ellipsoid) is used when the state carries
+        one; otherwise the venue position is converted with pymap3d (0.3 ms a call).
+        """
+        cached = getattr(self, "_geo_cache", None)
+        if cached is not None and cached[0] == self.sim_time_s:
+            return cached[1]
+        geodetic = getattr(self._tick_state(), "geodetic", None)
+        if geodetic is not None:
+            value = (float(geodetic[0]), float(geodetic[1]), float(geodetic[2]))
+        else:
+            lat, lon, alt = self.geo.enu_to_geodetic(self._pos())
+            value = (float(lat), float(lon), float(alt))
+        self._geo_cache = (self.sim_time_s, value)
+        return value
 
     def _vel_ned(self) -> np.ndarray:
-        return enu_to_ned(np.asarray(self.state.velocity_mps, dtype=float))
+        return enu_to_ned(np.asarray(self._tick_state().velocity_mps, dtype=float))
 
     def _heading_deg(self) -> float:
-        return math.degrees(float(self.state.attitude_rad[2])) % 360.0
+        return math.degrees(float(self._tick_state().attitude_rad[2])) % 360.0
 
     def _send_global_position_int(self) -> None:
         lat, lon, alt = self._geo_now()
@@ -1336,9 +1366,11 @@ class CopterVehicle:
                    float(ned[2]), float(v[0]), float(v[1]), float(v[2]))
 
     def _send_attitude(self) -> None:
-        roll, pitch, yaw = (float(a) for a in self.state.attitude_rad)
+        roll, pitch, yaw = (float(a) for a in self._tick_state().attitude_rad)
         yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
-        rates = getattr(self.state, "angular_rate_rps", None)
+        rates = getattr(self._tick_state(), "angular_rate_rps", None)
+        if rates is None:
+            self._update_rates()  # finite differences between two ATTITUDE messages
         r = self._rates if rates is None else rates
         self._send("attitude", self.time_boot_ms, roll, pitch, yaw, float(r[0]), float(r[1]),
                    float(r[2]))
@@ -1347,7 +1379,7 @@ class CopterVehicle:
         v = self._vel_ned()
         speed = float(math.hypot(v[0], v[1]))
         _, _, alt = self._geo_now()
-        throttle = getattr(self.state, "throttle", None)
+        throttle = getattr(self._tick_state(), "throttle", None)
         thr = int(round(100 * float(throttle))) if throttle is not None else 0
         # No wind model in the airspeed: airspeed is the ground speed.
         self._send("vfr_hud", speed, speed, int(self._heading_deg()) % 360, thr, alt, -float(v[2]))

@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
-import socket
-import threading
-import time
-from collections.abc import Iterator
-from pathlib import Path
-from typing import Any
+import os
 
-import pytest
-from pymavlink import mavutil
+# mavutil picks its dialect when first imported: MAVLink 2 must be chosen before that, or the
+# client speaks MAVLink 1 (no extension fields such as mission_type).
+os.environ["MAVLINK20"] = "1"
 
-import sitl.codec  # noqa: F401  (sets MAVLINK20=1 before mavutil loads its dialect)
-from fgw_service.config import load_scenario
-from sitl.cli import build_server
+import socket  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Iterator  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import pytest  # noqa: E402
+from pymavlink import mavutil  # noqa: E402
+
+from fgw_service.config import load_scenario  # noqa: E402
+from sitl.cli import build_server  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 ASYMMETRIC = ROOT / "configs" / "asymmetric.yaml"
@@ -75,6 +80,7 @@ class Client:
             f"udpout:127.0.0.1:{port}", source_system=source_system, source_component=190
         )
         self.mav = self.conn.mav
+        assert mavutil.mavlink.WIRE_PROTOCOL_VERSION == "2.0", "the test client must speak v2"
         if signing_key is not None:
             self.conn.setup_signing(signing_key, sign_outgoing=True)
         self.heartbeat()

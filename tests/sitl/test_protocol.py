@@ -282,3 +282,15 @@ def test_reposition_and_global_target(fgw):
                  lambda m: abs(m.lat * 1e-7 - lat0) * 111_000 < 1.0
                  and abs(m.relative_alt / 1000 - 18.0) < 1.0, 20)
     assert m is not None
+
+
+def test_vehicle_speaks_mavlink2_on_the_wire(sitl):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.settimeout(3.0)
+        enc = mavutil.mavlink.MAVLink(None, 255, 190)
+        s.sendto(mavutil.mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(enc),
+                 ("127.0.0.1", sitl.port(0)))
+        data, _ = s.recvfrom(4096)
+        assert data[0] == 0xFD  # MAVLink 2 start byte
