@@ -9,24 +9,30 @@ Targets (issue 3, item 7):
   agrees when one of up to 40 model runs falls within the tolerance (the same mode as ns-3's
   run); points where the ns-3 run itself stalled are not judged (see docs/radio.md). Both
   exceptions are counted and must stay rare;
-* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's.
+* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's;
+* relay (two FAP flows through the FGW with IP forwarding): each flow within the same tolerance.
 
 Each reference file's ``#`` header gives the settings it ran with; the model runs the same.
 """
 
 from __future__ import annotations
 
+import csv
+import re
 from pathlib import Path
 
 import pytest
 
+from fgw_service.radio import Link
 from fgw_service.radio.calibration import (
     STEP_TIME_FACTOR,
     compare_curve,
     compare_step,
     find_references,
+    read_reference,
     tolerance_mbps,
 )
+from fgw_service.radio.relay import RelayChain
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "ns3"
 REFS = find_references(DATA)
@@ -61,3 +67,41 @@ def test_step_response_time_within_factor(ref):
     assert st.ok, (f"{ref.path.name}: time to 90 % ns-3 {st.ns3_time_s:.2f} s, model "
                    f"{st.model_time_s:.2f} s (ratio {st.ratio:.2f}, target x{STEP_TIME_FACTOR})")
     assert abs(st.model_level_mbps - st.ns3_level_mbps) <= tolerance_mbps(st.ns3_level_mbps)
+
+
+RELAYS = sorted(DATA.glob("relay_*.csv"))
+
+
+def _relay_rows(path: Path) -> tuple[str, list[dict[str, float]]]:
+    lines = path.read_text().splitlines()
+    header = "\n".join(ln for ln in lines if ln.startswith("#"))
+    body = [ln for ln in lines if ln and not ln.startswith("#")]
+    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(body)]
+    return header, rows
+
+
+@pytest.mark.parametrize("path", RELAYS, ids=[p.stem for p in RELAYS])
+def test_relay_flows_within_target(path):
+    """Two FAP flows through the FGW (IP forwarding): model's sharing rule against ns-3."""
+    header, rows = _relay_rows(path)
+    ref = read_reference(path)
+    m = re.search(r"backhaul tx power ([-\d.]+) dBm", header)
+    p_fap = ref.params
+    p_bh = p_fap.replace(tx_power_dbm=float(m.group(1))) if m else p_fap
+    positions = sorted({(r["fgw_x_m"], r["fgw_y_m"]) for r in rows})
+    assert positions
+    for pos in positions:
+        rs = [r for r in rows if (r["fgw_x_m"], r["fgw_y_m"]) == pos]
+        d = rs[0]
+        n = len(rs)
+        chain = RelayChain(
+            Link(p_bh, ref.rate_manager, ref.error_model, seed=1, offered_load_mbps=140.0),
+            [Link(p_fap, ref.rate_manager, ref.error_model, seed=2),
+             Link(p_fap, ref.rate_manager, ref.error_model, seed=3)])
+        chain.advance([d["d_backhaul_m"]] * 2, [[d["d_fap1_m"]] * 2, [d["d_fap2_m"]] * 2], 1.0)
+        rep = chain.advance([d["d_backhaul_m"]] * n,
+                            [[d["d_fap1_m"]] * n, [d["d_fap2_m"]] * n], 1.0)
+        for k, key in enumerate(("fap1_mbps", "fap2_mbps")):
+            ns3 = sum(r[key] for r in rs) / n
+            assert abs(rep.flow_mbps[k] - ns3) <= tolerance_mbps(ns3), (pos, key, ns3,
+                                                                       rep.flow_mbps[k])
