@@ -77,11 +77,13 @@ def build_server(
     signing: Any = None,
     log_dir: str | Path | None = None,
     host: str = "127.0.0.1",
+    fap_missions: bool = False,
 ) -> Any:
     """The scenario's SITL: world, one :class:`~sitl.vehicle.CopterVehicle` per UAV, server."""
     from fgw_service.flight.frames import GeoFrame
     from fgw_service.world import flight_limits
     from sitl.codec import MavEncoder
+    from sitl.mission import schedule_mission
     from sitl.server import SitlServer
     from sitl.vehicle import CopterVehicle, VehicleConfig
     from sitl.world import SitlWorld
@@ -105,6 +107,13 @@ def build_server(
         if airborne:
             # A hovering start is an airborne vehicle in GUIDED (FAPs fly their schedule).
             v.mode = type(v.mode).GUIDED
+        node = ([scenario.fgw] + list(scenario.faps))[i]
+        if fap_missions and node.waypoints:
+            wps = [(w.t_s, (w.position_m[0], w.position_m[1],
+                            w.position_m[2] if len(w.position_m) == 3 else
+                            scenario.venue.altitude_m)) for w in node.waypoints]
+            v.load_mission(schedule_mission(wps, scenario.position3_m(node), geo.enu_to_geodetic,
+                                            scenario.venue.altitude_m, limits.max_speed_mps))
         vehicles.append(v)
     return SitlServer(world, vehicles, base_port=base_port, host=host, outs=outs,
                       speedup=speedup, signing=signing, log_dir=log_dir)
@@ -123,6 +132,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--log-dir", help="write sitl.log and sitl_record.jsonl here")
     parser.add_argument("--airborne", action="store_true",
                         help="start the UAVs hovering at their start positions in GUIDED")
+    parser.add_argument("--fap-missions", action="store_true",
+                        help="preload every FAP's waypoint schedule as its mission (AUTO flies it)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the links and the flight")
     parser.add_argument("--duration", type=float, default=None,
                         help="stop after this many simulated seconds (default: run until stopped)")
@@ -160,7 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         server = build_server(scenario, speedup=args.speedup, base_port=args.base_port,
                               outs=outs, airborne=args.airborne, seed=args.seed,
-                              signing=signing, log_dir=args.log_dir)
+                              signing=signing, log_dir=args.log_dir,
+                              fap_missions=args.fap_missions)
         endpoints = server.open()
     except OSError as exc:
         print(f"fgw-sitl: error: {exc}", file=sys.stderr)

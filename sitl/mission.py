@@ -6,7 +6,14 @@ from dataclasses import dataclass
 
 from sitl.ardupilot import Cmd
 
-__all__ = ["MissionItem", "fence_items", "GLOBAL_FRAMES", "RELATIVE_FRAMES", "INT_FRAMES"]
+__all__ = [
+    "MissionItem",
+    "fence_items",
+    "schedule_mission",
+    "GLOBAL_FRAMES",
+    "RELATIVE_FRAMES",
+    "INT_FRAMES",
+]
 
 # MAV_FRAME numbers (common.xml). The *_INT variants carry lat/lon as degE7 in MISSION_ITEM_INT.
 GLOBAL_FRAMES = frozenset({0, 5})  # GLOBAL, GLOBAL_INT: altitude above mean sea level
@@ -79,3 +86,55 @@ def fence_items(corners_geo: list[tuple[float, float]]) -> list[MissionItem]:
         )
         for i, (lat, lon) in enumerate(corners_geo)
     ]
+
+
+def schedule_mission(
+    waypoints: list[tuple[float, tuple[float, float, float]]],
+    start_m: tuple[float, float, float],
+    to_geodetic: object,
+    altitude_m: float,
+    max_speed_mps: float,
+) -> list[MissionItem]:
+    """A scenario's timed waypoint schedule as a mission a FAP can fly in AUTO.
+
+    Args:
+        waypoints: ``(t_s, (x, y, z))`` in venue ENU metres, times increasing (the scenario's
+            ``waypoints`` of a node).
+        start_m: where the vehicle starts (its pad, below the first leg).
+        to_geodetic: a function from an ENU point to ``(lat_deg, lon_deg, alt_m)`` (the
+            venue's :class:`~fgw_service.flight.frames.GeoFrame` ``enu_to_geodetic``).
+        altitude_m: the take-off altitude above home.
+        max_speed_mps: the speed limit (WPNAV_SPEED); faster legs are flown at it, late.
+
+    Items: 0 home (replaced by the vehicle), 1 NAV_TAKEOFF, then per waypoint either
+    NAV_LOITER_TIME where the schedule stays put (hold for the leg's duration), or
+    DO_CHANGE_SPEED to the leg's speed (distance over its duration) and NAV_WAYPOINT. A mission has
+    no clock: times count from the end of the take-off, not from simulation time 0.
+    """
+    import math
+
+    rel = 6  # MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    items: list[MissionItem] = []
+
+    def add(frame: int, cmd: int, p1: float = 0.0, p2: float = 0.0, lat: float = 0.0,
+            lon: float = 0.0, z: float = 0.0) -> None:
+        items.append(MissionItem(len(items), frame, cmd, p1, p2, 0.0, 0.0, lat, lon, z))
+
+    lat0, lon0, _ = (float(v) for v in to_geodetic(start_m))  # type: ignore[operator]
+    add(0, int(Cmd.NAV_WAYPOINT), lat=lat0, lon=lon0)
+    add(rel, int(Cmd.NAV_TAKEOFF), z=float(altitude_m))
+    prev_t, prev = None, (float(start_m[0]), float(start_m[1]), float(altitude_m))
+    for t_s, p in waypoints:
+        lat, lon, _ = (float(v) for v in to_geodetic((p[0], p[1], 0.0)))  # type: ignore[operator]
+        dist = math.dist(prev, p)
+        dt = None if prev_t is None else t_s - prev_t
+        if dist < 1.0:
+            hold = dt if dt is not None else t_s
+            add(rel, int(Cmd.NAV_LOITER_TIME), p1=max(hold, 0.0), lat=lat, lon=lon, z=p[2])
+        else:
+            if dt is not None and dt > 0:
+                speed = min(max(dist / dt, 0.5), max_speed_mps)
+                add(MISSION_FRAME, int(Cmd.DO_CHANGE_SPEED), p1=1.0, p2=speed)
+            add(rel, int(Cmd.NAV_WAYPOINT), lat=lat, lon=lon, z=p[2])
+        prev_t, prev = t_s, (float(p[0]), float(p[1]), float(p[2]))
+    return items

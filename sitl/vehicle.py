@@ -928,6 +928,17 @@ class CopterVehicle:
         self.statustext(SEV_INFO, f"Mission: {len(items) - 1} items received")
         self._upload = None
 
+    def load_mission(self, items: Sequence[MissionItem]) -> None:
+        """Install a mission as if it had been uploaded (item 0 becomes home)."""
+        items = [dataclasses.replace(it, seq=i) for i, it in enumerate(items)]
+        if not items:
+            self._clear_mission()
+            return
+        items[0] = self._home_item()
+        self.mission = items
+        self.mission_current = 1 if len(items) > 1 else 0
+        self._auto_done = False
+
     def _home_item(self) -> MissionItem:
         lat, lon, alt = self.geo.enu_to_geodetic(self.home_enu)
         return MissionItem(0, 0, int(Cmd.NAV_WAYPOINT), 0, 0, 0, 0, float(lat), float(lon),

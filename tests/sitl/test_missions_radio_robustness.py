@@ -337,3 +337,29 @@ def test_unknown_message_bytes_are_really_unknown():
     # the test above relies on id 60000 not being in the dialect
     assert 60000 not in mavlink2.mavlink_map
     assert struct.calcsize("<B") == 1
+
+
+def test_airborne_start_and_fap_schedule_as_mission():
+    moving = ROOT / "configs" / "moving_fap.yaml"
+    running = start_sitl(speedup=40.0, scenario_path=moving, airborne=True, fap_missions=True)
+    try:
+        fgw = Client(running.port(0))
+        hb = fgw.wait("HEARTBEAT", lambda m: m.get_srcSystem() == 1, 3)
+        assert hb.base_mode & MAV.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == GUIDED
+        assert hb.system_status == MAV.MAV_STATE_ACTIVE
+        fap = Client(running.port(1))
+        fap.drain()
+        fap.mav.mission_request_list_send(2, 1, 0)
+        count = fap.wait("MISSION_COUNT", timeout=2).count
+        cmds = []
+        for seq in range(count):
+            fap.mav.mission_request_int_send(2, 1, seq, 0)
+            cmds.append(fap.wait("MISSION_ITEM_INT", lambda m, s=seq: m.seq == s, 2).command)
+        # home, take-off, hover 20 s at (600, 600), speed + leg to (1000, 1000), speed + leg
+        assert cmds == [16, 22, 19, 178, 16, 178, 16]
+        # airborne, the FAP flies the scenario's schedule: at t = 91 s it is near (1000, 1000)
+        fap.command(511, MAV.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 2e5, target_system=2)
+        m = fap.wait("LOCAL_POSITION_NED", lambda m: m.time_boot_ms > 95_000, 10)
+        assert m is not None and abs(m.x - 1000) < 15 and abs(m.y - 1000) < 15
+    finally:
+        running.stop()
