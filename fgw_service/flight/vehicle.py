@@ -504,30 +504,32 @@ class Multirotor:
         """Fly timed waypoints: be at each ``position_m`` at its ``t_s`` (simulation time).
 
         As ns-3's WaypointMobilityModel the path is piecewise linear at constant speed between
-        waypoints, starting from where the vehicle is now, and it stays at the last waypoint; the
-        vehicle flies that moving target with its own dynamics and limits, so a leg faster than
-        ``max_speed_mps`` is flown late. Waypoint times must increase and lie after now.
+        waypoints and stays at the last one; before the first waypoint it runs from where the
+        vehicle is now. Waypoints at or before now are allowed (they place the path's present
+        point, which the vehicle then flies to). The vehicle flies that moving target with its
+        own dynamics and limits, so a leg faster than ``max_speed_mps`` is flown late. Times must
+        strictly increase.
         """
         if not isinstance(waypoints, Sequence) or isinstance(waypoints, str):
             raise TypeError(f"waypoints must be a sequence of Waypoint, got {waypoints!r}")
         if not waypoints:
             raise ValueError("waypoints must not be empty")
         self._require_flying("waypoints")
-        path: list[tuple[float, float, float, float]] = [
-            (self._time_s, self._pr[0], self._pr[1], self._pr[2])
-        ]
+        path: list[tuple[float, float, float, float]] = []
         default_z = self._target[2]
         for i, wp in enumerate(waypoints):
             if not isinstance(wp, Waypoint):
                 raise TypeError(f"waypoints[{i}] must be a Waypoint, got {type(wp).__name__}")
-            if wp.t_s <= path[-1][0]:
+            if path and wp.t_s <= path[-1][0]:
                 raise ValueError(
-                    f"waypoints[{i}].t_s = {wp.t_s:g} s must exceed {path[-1][0]:g} s "
-                    "(times increase and lie after now)"
+                    f"waypoints[{i}].t_s = {wp.t_s:g} s must exceed waypoints[{i - 1}].t_s = "
+                    f"{path[-1][0]:g} s (times strictly increase)"
                 )
             pos = wp.position_m if len(wp.position_m) == 3 else (*wp.position_m, default_z)
             x, y, z = self._bounds.apply(*pos, name=f"waypoints[{i}].position_m")
             path.append((wp.t_s, x, y, z))
+        if path[0][0] > self._time_s:
+            path.insert(0, (self._time_s, self._pr[0], self._pr[1], self._pr[2]))
         self._waypoints = path
         self._mode = "follow"
         self._update_follow_target()
@@ -595,7 +597,7 @@ class Multirotor:
     def _update_follow_target(self) -> None:
         path = self._waypoints
         t = self._time_s
-        if t >= path[-1][0]:
+        if t >= path[-1][0] or len(path) == 1:
             _, x, y, z = path[-1]
             self._target = [x, y, z]
             self._target_v = [0.0, 0.0, 0.0]

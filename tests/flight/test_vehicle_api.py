@@ -166,8 +166,8 @@ def test_waypoints_are_flown_on_time_when_the_legs_are_feasible(venue) -> None:
 def test_waypoints_validation(venue) -> None:
     v = Multirotor(start_m=(600.0, 600.0, 40.0), venue=venue, out_of_venue="error")
     v.advance(5.0)
-    with pytest.raises(ValueError, match=r"waypoints\[0\]\.t_s"):
-        v.follow([Waypoint(3.0, (600.0, 600.0))])
+    with pytest.raises(ValueError, match=r"waypoints\[1\]\.t_s = 3 s must exceed"):
+        v.follow([Waypoint(8.0, (600.0, 600.0)), Waypoint(3.0, (650.0, 600.0))])
     with pytest.raises(ValueError, match=r"waypoints\[1\]\.position_m outside"):
         v.follow([Waypoint(10.0, (600.0, 600.0)), Waypoint(20.0, (1600.0, 600.0))])
     with pytest.raises(ValueError, match="position_m"):
@@ -355,3 +355,18 @@ def test_a_reset_vehicle_flies_bit_for_bit_as_a_fresh_one_in_wind(venue, turbule
     pad.advance(13.7)
     pad.reset(start_m=(200.0, 200.0, 40.0), airborne=True, seed=1)
     np.testing.assert_array_equal(fly(pad), fresh)
+
+
+def test_waypoints_in_the_past_place_the_path_as_ns3_does(venue) -> None:
+    # at t = 10 s the ns-3 node would be half way from (100, 100) at 0 s to (200, 100) at 20 s
+    v = Multirotor(start_m=(100.0, 100.0, 40.0), venue=venue)
+    v.advance(10.0)
+    v.follow([Waypoint(0.0, (100.0, 100.0)), Waypoint(20.0, (200.0, 100.0))])
+    assert np.allclose(v.state.target_m, [150.0, 100.0, 40.0])
+    v.advance(25.0)  # it flies to the path, then on to the end at 20 s and holds
+    assert np.linalg.norm(v.state.position_m - [200.0, 100.0, 40.0]) < 0.3
+    w = Multirotor(start_m=(300.0, 300.0, 40.0), venue=venue)
+    w.advance(1.0)
+    w.follow([Waypoint(0.0, (310.0, 300.0))])  # a single waypoint already due: fly there
+    w.advance(10.0)
+    assert np.linalg.norm(w.state.position_m - [310.0, 300.0, 40.0]) < 0.3
