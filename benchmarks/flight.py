@@ -100,15 +100,21 @@ def _speed_single(seconds: float) -> dict[str, float]:
         v.advance(1.0)
     moving = seconds / (time.perf_counter() - t0)
     moving_cpu = seconds / max(time.process_time() - c0, 1e-9)
-    return {"hover_x_realtime": hover, "moving_x_realtime": moving,
-            "hover_x_cpu": hover_cpu, "moving_x_cpu": moving_cpu}
+    return {
+        "hover_x_realtime": hover,
+        "moving_x_realtime": moving,
+        "hover_x_cpu": hover_cpu,
+        "moving_x_cpu": moving_cpu,
+    }
 
 
 def _speed_fleet(seconds: float) -> float:
     rng = np.random.default_rng(2)
     fleet = Fleet(
-        [Multirotor(name=f"uav{i}", start_m=(300.0 + 200 * i, 500.0, 40.0), venue=Venue())
-         for i in range(3)]
+        [
+            Multirotor(name=f"uav{i}", start_m=(300.0 + 200 * i, 500.0, 40.0), venue=Venue())
+            for i in range(3)
+        ]
     )
     t0 = time.perf_counter()
     for _ in range(int(seconds)):
@@ -154,8 +160,12 @@ def _inner_loop_cost(n: int) -> dict[str, float]:
         state["ep"], state["eq"] = ep, eq
         c = 0.25 * fdm["fcs/fgw/thrust-cmd-n"]
         lr, mr, nr = lt / 0.6604, mt / 0.6604, nt / 0.064
-        for name, val in (("fr", c - lr + mr + nr), ("al", c + lr - mr + nr),
-                          ("fl", c + lr + mr - nr), ("ar", c - lr - mr - nr)):
+        for name, val in (
+            ("fr", c - lr + mr + nr),
+            ("al", c + lr - mr + nr),
+            ("fl", c + lr + mr - nr),
+            ("ar", c - lr - mr - nr),
+        ):
             fdm[f"fcs/fgw/{name}-python-n"] = min(max(val, 0.0), 8.0)
 
     run = fdm.run
@@ -199,8 +209,10 @@ def main() -> None:
     print("Integration rate (control loop 40 Hz); reference: JSBSim at 480 Hz")
     ref = _manoeuvre(480.0, 40.0)
     rates = {}
-    print(f"{'sim Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
-          f"{'tilt deg':>9} {'speed m/s':>10} {'landed CG m':>12} {'x real':>8}")
+    print(
+        f"{'sim Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
+        f"{'tilt deg':>9} {'speed m/s':>10} {'landed CG m':>12} {'x real':>8}"
+    )
     for hz in (40.0, 80.0, 120.0, 240.0, 480.0):
         r = _manoeuvre(hz, 40.0)
         ground = _ground_height(hz)
@@ -217,15 +229,18 @@ def main() -> None:
             "landed_cg_height_m": ground,
             "x_realtime": r["x_realtime"],
         }
-        print(f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
-              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {ground:12.3f} "
-              f"{r['x_realtime']:8.0f}"
-              + ("  DIVERGED" if r["diverged"] else ""))
+        print(
+            f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
+            f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {ground:12.3f} "
+            f"{r['x_realtime']:8.0f}" + ("  DIVERGED" if r["diverged"] else "")
+        )
 
     print("\nControl (Python position loop) rate, JSBSim at 80 Hz; reference: control at 80 Hz")
     ctrl_ref = _manoeuvre(80.0, 80.0)
-    print(f"{'ctrl Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
-          f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}")
+    print(
+        f"{'ctrl Hz':>7} {'max |dp| m':>11} {'settle s':>9} {'overshoot m':>12} "
+        f"{'tilt deg':>9} {'speed m/s':>10} {'x real':>8}"
+    )
     controls = {}
     for hz in (10.0, 20.0, 40.0, 80.0):
         r = _manoeuvre(80.0, hz)
@@ -238,28 +253,42 @@ def main() -> None:
             "max_speed_mps": r["max_speed_mps"],
             "x_realtime": r["x_realtime"],
         }
-        print(f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
-              f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}")
+        print(
+            f"{hz:7.0f} {dev:11.3f} {r['settle_s']:9.2f} {r['overshoot_m']:12.2f} "
+            f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}"
+        )
 
     single = _speed_single(seconds)
     fleet = _speed_fleet(seconds / 3.0)
     reset = _reset_cost(200)
     inner = _inner_loop_cost(4000)
     print("\nSpeed at the defaults (JSBSim 80 Hz, control 40 Hz), simulated s per wall s")
-    print(f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x"
-          f"  ({single['hover_x_cpu']:.0f} x per CPU second)")
-    print(f"  one vehicle, a 25 m setpoint each 1 s:  {single['moving_x_realtime']:8.0f} x"
-          f"  ({single['moving_x_cpu']:.0f} x per CPU second)")
-    print(f"  3-vehicle fleet, sampled every 0.1 s:   {fleet:8.0f} x (fleet),"
-          f" {3 * fleet:8.0f} x per vehicle")
-    print(f"  reset: {reset['reset_ms']:.3f} ms; new vehicle (XML load): "
-          f"{reset['new_vehicle_ms']:.2f} ms ({reset['new_vehicle_ms'] / reset['reset_ms']:.0f}x)")
+    print(
+        f"  one vehicle, hovering:                  {single['hover_x_realtime']:8.0f} x"
+        f"  ({single['hover_x_cpu']:.0f} x per CPU second)"
+    )
+    print(
+        f"  one vehicle, a 25 m setpoint each 1 s:  {single['moving_x_realtime']:8.0f} x"
+        f"  ({single['moving_x_cpu']:.0f} x per CPU second)"
+    )
+    print(
+        f"  3-vehicle fleet, sampled every 0.1 s:   {fleet:8.0f} x (fleet),"
+        f" {3 * fleet:8.0f} x per vehicle"
+    )
+    print(
+        f"  reset: {reset['reset_ms']:.3f} ms; new vehicle (XML load): "
+        f"{reset['new_vehicle_ms']:.2f} ms ({reset['new_vehicle_ms'] / reset['reset_ms']:.0f}x)"
+    )
     print("\nInner loops: JSBSim XML (inside run()) against the same loops in Python, per step")
-    print(f"  FGFDMExec.run() with the XML attitude/rate FCS: {inner['jsbsim_step_us']:6.2f} us"
-          f"  = {inner['jsbsim_ms_per_sim_s']:.2f} ms per simulated s")
-    print(f"  the same loops as a Python function:            "
-          f"{inner['python_inner_step_us']:6.2f} us  = "
-          f"{inner['python_inner_ms_per_sim_s']:.2f} ms per simulated s, on top")
+    print(
+        f"  FGFDMExec.run() with the XML attitude/rate FCS: {inner['jsbsim_step_us']:6.2f} us"
+        f"  = {inner['jsbsim_ms_per_sim_s']:.2f} ms per simulated s"
+    )
+    print(
+        f"  the same loops as a Python function:            "
+        f"{inner['python_inner_step_us']:6.2f} us  = "
+        f"{inner['python_inner_ms_per_sim_s']:.2f} ms per simulated s, on top"
+    )
     figures = {
         "benchmark": "flight",
         "sim_rate_hz": 80.0,

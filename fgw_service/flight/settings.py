@@ -170,9 +170,7 @@ class Venue:
         if not 0.0 <= y_m <= self.height_m:
             return f"y = {y_m:g} m lies outside [0, {self.height_m:g}]"
         if not self.min_altitude_m <= z_m <= self.max_altitude_m:
-            return (
-                f"z = {z_m:g} m lies outside [{self.min_altitude_m:g}, {self.max_altitude_m:g}]"
-            )
+            return f"z = {z_m:g} m lies outside [{self.min_altitude_m:g}, {self.max_altitude_m:g}]"
         return None
 
 

@@ -298,14 +298,24 @@ class Multirotor:
         # Still air while the initial conditions are set and JSBSim re-initialises, so that the
         # previous episode's wind cannot enter the new initial state.
         fdm["atmosphere/turb-type"] = 0
-        for prop in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps",
-                     "atmosphere/wind-down-fps"):
+        for prop in (
+            "atmosphere/wind-north-fps",
+            "atmosphere/wind-east-fps",
+            "atmosphere/wind-down-fps",
+        ):
             fdm[prop] = 0.0
         lat_deg, lon_deg, alt_m = (float(v) for v in self.home.enu_to_geodetic((x, y, z)))
         # JSBSim derives each initial-condition setting from the ones before, so round-off
         # depends on the previous episode's values: first a fixed point, then the start.
-        for prop in ("ic/lat-geod-deg", "ic/long-gc-deg", "ic/terrain-elevation-ft",
-                     "ic/h-agl-ft", "ic/psi-true-rad", "ic/phi-rad", "ic/theta-rad"):
+        for prop in (
+            "ic/lat-geod-deg",
+            "ic/long-gc-deg",
+            "ic/terrain-elevation-ft",
+            "ic/h-agl-ft",
+            "ic/psi-true-rad",
+            "ic/phi-rad",
+            "ic/theta-rad",
+        ):
             fdm[prop] = 0.0
         fdm["ic/lat-geod-deg"] = lat_deg
         fdm["ic/long-gc-deg"] = lon_deg
@@ -314,8 +324,14 @@ class Multirotor:
         fdm["ic/psi-true-rad"] = self._heading_rad
         fdm["ic/phi-rad"] = 0.0
         fdm["ic/theta-rad"] = 0.0
-        for prop in ("ic/vn-fps", "ic/ve-fps", "ic/vd-fps", "ic/p-rad_sec", "ic/q-rad_sec",
-                     "ic/r-rad_sec"):
+        for prop in (
+            "ic/vn-fps",
+            "ic/ve-fps",
+            "ic/vd-fps",
+            "ic/p-rad_sec",
+            "ic/q-rad_sec",
+            "ic/r-rad_sec",
+        ):
             fdm[prop] = 0.0
         fdm.reset_to_initial_conditions(0)
         self._gravity_mps2 = fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
@@ -641,8 +657,9 @@ class Multirotor:
             # Stale velocity command: stop at the stopping point, as ArduPilot GUIDED does.
             sp = math.hypot(vr[0], vr[1])
             k = sp / (2.0 * lim.max_accel_mps2)
-            sx, sy, sz = self._bounds.apply(pr[0] + vr[0] * k, pr[1] + vr[1] * k, pr[2],
-                                            "stopping point")
+            sx, sy, sz = self._bounds.apply(
+                pr[0] + vr[0] * k, pr[1] + vr[1] * k, pr[2], "stopping point"
+            )
             self._target = [sx, sy, sz]
             self._target_v = [0.0, 0.0, 0.0]
             self._mode = mode = "position"
@@ -842,17 +859,26 @@ class Multirotor:
             time_s=self._time_s,
             position_m=np.array((x, y, z)),
             velocity_mps=np.array(vel),
-            attitude_rad=(fdm["attitude/phi-rad"], fdm["attitude/theta-rad"],
-                          math.remainder(fdm["attitude/psi-rad"], 2.0 * math.pi)),
-            angular_rate_rps=(fdm["velocities/p-rad_sec"], fdm["velocities/q-rad_sec"],
-                              fdm["velocities/r-rad_sec"]),
+            attitude_rad=(
+                fdm["attitude/phi-rad"],
+                fdm["attitude/theta-rad"],
+                math.remainder(fdm["attitude/psi-rad"], 2.0 * math.pi),
+            ),
+            angular_rate_rps=(
+                fdm["velocities/p-rad_sec"],
+                fdm["velocities/q-rad_sec"],
+                fdm["velocities/r-rad_sec"],
+            ),
             armed=self._armed,
             landed=self._landed,
             mode=self._mode,
             altitude_agl_m=fdm["position/h-agl-ft"] * M_PER_FT,
             target_m=target,
-            geodetic=(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"],
-                      fdm["position/geod-alt-ft"] * M_PER_FT),
+            geodetic=(
+                fdm["position/lat-geod-deg"],
+                fdm["position/long-gc-deg"],
+                fdm["position/geod-alt-ft"] * M_PER_FT,
+            ),
             airspeed_mps=0.0 if self._landed else fdm["velocities/vt-fps"] * M_PER_FT,
             throttle=sum(fdm[f"fcs/fgw/{r}-thrust-n"] for r in ("fr", "al", "fl", "ar"))
             / _THRUST_MAX_N,

@@ -16,8 +16,9 @@ def _fly(v: Multirotor, seconds: float, dt: float = 0.05) -> np.ndarray:
     for _ in range(int(round(seconds / dt))):
         v.advance(dt)
         s = v.state
-        rows.append((s.time_s, *s.position_m, s.speed_mps, math.degrees(s.tilt_rad),
-                     s.altitude_agl_m))
+        rows.append(
+            (s.time_s, *s.position_m, s.speed_mps, math.degrees(s.tilt_rad), s.altitude_agl_m)
+        )
     return np.array(rows)
 
 
@@ -99,8 +100,11 @@ def test_random_setpoints_in_all_three_axes_keep_5_m_above_ground() -> None:
     v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue)
     worst_agl = math.inf
     for _ in range(30):
-        target = (rng.uniform(0, 1000), rng.uniform(0, 1000),
-                  rng.uniform(venue.min_altitude_m, venue.max_altitude_m))
+        target = (
+            rng.uniform(0, 1000),
+            rng.uniform(0, 1000),
+            rng.uniform(venue.min_altitude_m, venue.max_altitude_m),
+        )
         v.set_position_target(target)
         rec = _fly(v, 10.0, dt=0.1)
         assert np.all(np.isfinite(rec))

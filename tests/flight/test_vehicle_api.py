@@ -149,8 +149,11 @@ def test_takeoff_hover_and_landing_from_a_pad(venue) -> None:
 def test_waypoints_are_flown_on_time_when_the_legs_are_feasible(venue) -> None:
     v = Multirotor(start_m=(600.0, 600.0, 40.0), venue=venue)
     # hover 20 s, then 100 m east at 5 m/s, then 60 m north at 3 m/s
-    wps = [Waypoint(20.0, (600.0, 600.0)), Waypoint(40.0, (700.0, 600.0)),
-           Waypoint(60.0, (700.0, 660.0, 40.0))]
+    wps = [
+        Waypoint(20.0, (600.0, 600.0)),
+        Waypoint(40.0, (700.0, 600.0)),
+        Waypoint(60.0, (700.0, 660.0, 40.0)),
+    ]
     v.follow(wps)
     v.advance(20.0)
     assert np.allclose(v.state.position_m, [600.0, 600.0, 40.0], atol=0.2)
@@ -236,8 +239,10 @@ def test_state_fields_and_geodetic_position(venue) -> None:
 
 
 def test_fleet_shares_one_clock_and_samples_the_flown_paths(venue) -> None:
-    vs = [Multirotor(name=f"u{i}", start_m=(100.0 * (i + 1), 500.0, 40.0), venue=venue)
-          for i in range(3)]
+    vs = [
+        Multirotor(name=f"u{i}", start_m=(100.0 * (i + 1), 500.0, 40.0), venue=venue)
+        for i in range(3)
+    ]
     fleet = Fleet(vs)
     vs[0].set_position_target((125.0, 500.0, 40.0))
     traj = fleet.advance(duration_s=1.0, sample_interval_s=0.1)
@@ -317,8 +322,9 @@ def test_hover_throttle_and_airspeed_in_wind(venue) -> None:
     # 1.4 kg on 4 x 8 N rotors hovers at 1.4 * 9.8 / 32 = 43 % thrust
     assert s.throttle == pytest.approx(1.4 * 9.80 / 32.0, rel=0.01)
     assert s.airspeed_mps < 0.05
-    windy = Multirotor(start_m=(500.0, 500.0, 40.0), venue=venue,
-                       wind=WindSettings(speed_mps=6.0, from_deg=0.0))
+    windy = Multirotor(
+        start_m=(500.0, 500.0, 40.0), venue=venue, wind=WindSettings(speed_mps=6.0, from_deg=0.0)
+    )
     windy.advance(10.0)
     assert windy.state.airspeed_mps == pytest.approx(6.0, abs=0.1)
     assert windy.state.speed_mps < 0.05
