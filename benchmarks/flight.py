@@ -11,6 +11,9 @@ one JSON object with the figures. What it measures:
   rates, compared with a 480 Hz reference run: the largest position difference, the 25 m
   step's settling time and the speed, so that the default rate is chosen by measurement;
 * **control rate**: the Python position loop at several rates at the default JSBSim rate.
+
+In the two rate tables "x real" includes reading the full state every 0.05 s, so it is lower
+than the speed figures below, which read positions only as the env does.
 """
 
 from __future__ import annotations
