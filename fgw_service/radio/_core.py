@@ -92,7 +92,12 @@ M_RNG_POS = 4
 M_BAR_RETRIES = 5
 M_BAR_N = 6  # MPDUs of the A-MPDU whose BlockAck was missed
 M_BAR_NOK = 7  # of which the receiver got
-N_MS = 8
+M_NPEND = 8  # MPDUs awaiting retransmission (their sequence numbers are in ``pend``)
+M_NEXT_SEQ = 9  # sequence number of the next new MPDU
+N_MS = 10
+
+#: HT Block Ack window (originator buffer size), MPDUs.
+BA_WINDOW = 64
 
 # MAC float state.
 T_NEXT = 0  # end of the previous exchange (the medium is idle from here)
@@ -263,13 +268,17 @@ def _find_rate(ri, rf, mi, gi, sample_table):
         g = mi[SAMPLE_GROUP]
         idx = g * N_RATES + sample_table[gi[G_INDEX, g], gi[G_COL, g]]
         _set_next_sample_cols(mi, gi, sample_table.shape[1])
-        if (idx != mi[MAX_TP] and idx != mi[MAX_TP2] and idx != mi[MAX_PROB]
-                and rf[F_EWMA, idx] <= 95.0):
+        if (
+            idx != mi[MAX_TP]
+            and idx != mi[MAX_TP2]
+            and idx != mi[MAX_PROB]
+            and rf[F_EWMA, idx] <= 95.0
+        ):
             g_tp = mi[MAX_TP] // N_RATES
             dur = rf[F_PERFECT, idx]
-            if (dur < rf[F_PERFECT, mi[MAX_TP2]]
-                    or (gi[G_STREAMS, g] < gi[G_STREAMS, g_tp]
-                        and dur < rf[F_PERFECT, mi[MAX_PROB]])):
+            if dur < rf[F_PERFECT, mi[MAX_TP2]] or (
+                gi[G_STREAMS, g] < gi[G_STREAMS, g_tp] and dur < rf[F_PERFECT, mi[MAX_PROB]]
+            ):
                 mi[IS_SAMPLING] = 1
                 mi[SAMPLE_RATE] = idx
                 mi[SAMPLE_TRIES] -= 1
@@ -388,8 +397,21 @@ def minstrel_init(ri, rf, mi, mf, gi, mcfg, sample_table, now):
 # Per-sample channel state
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
-def prepare_samples(dist, link_cfg, hdr_grid, mpdu_grid, ctrl_grid, ideal_num, ideal_den,
-                    want_ideal, det, p_hdr, p_mpdu, p_ctrl, ideal):
+def prepare_samples(
+    dist,
+    link_cfg,
+    hdr_grid,
+    mpdu_grid,
+    ctrl_grid,
+    ideal_num,
+    ideal_den,
+    want_ideal,
+    det,
+    p_hdr,
+    p_mpdu,
+    p_ctrl,
+    ideal,
+):
     """Fill the per-sample arrays from the distances; returns the sum of the SNRs (dB).
 
     ``link_cfg``: EIRP + rx gain (dBm), Friis constant (dB, loss = 20 log10 d + const), Friis
@@ -449,20 +471,55 @@ def prepare_samples(dist, link_cfg, hdr_grid, mpdu_grid, ctrl_grid, ideal_num, i
 # The link: EDCA, A-MPDU, Block Ack, per-MPDU losses, offered load
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
+def _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail):
+    """Remove the just-sent failed MPDUs from the pending list (keep the unsent ones)."""
+    for k in range(n_unsent):
+        pend[k] = pend[n_fail_retx + k]
+    ms[M_NPEND] = n_unsent
+
+
+@njit(cache=True)
 def run_link(
-    t_start, t_end, sample_dt, n_samples,
-    det, p_hdr_ok, p_mpdu_ok, p_ctrl_ok, ideal_rate,
-    ampdu_dur, single_dur, max_n, ctrl_idx, ba_dur, ack_dur, bar_dur,
-    mac_cfg, manager, constant_rate, sample_aggregation,
-    ri, rf, mi, mf, gi, mcfg, sample_table,
-    ms, ts, uniforms, out, hist,
+    t_start,
+    t_end,
+    sample_dt,
+    n_samples,
+    det,
+    p_hdr_ok,
+    p_mpdu_ok,
+    p_ctrl_ok,
+    ideal_rate,
+    ampdu_dur,
+    single_dur,
+    max_n,
+    ctrl_idx,
+    ba_dur,
+    ack_dur,
+    bar_dur,
+    mac_cfg,
+    manager,
+    constant_rate,
+    sample_aggregation,
+    ri,
+    rf,
+    mi,
+    mf,
+    gi,
+    mcfg,
+    sample_table,
+    ms,
+    ts,
+    pend,
+    uniforms,
+    out,
+    hist,
 ):
     """Advance the link from its current time to ``t_end``; returns 1 when done, 0 for refill.
 
     ``mac_cfg``: slot, sifs, aifs, ack timeout extra, payload bytes, arrival interval (s; 0 for
     no traffic), queue capacity, cw_min, cw_max. ``sample_aggregation``: Minstrel-HT's sample
     frames are A-MPDUs like any other (what ns-3 3.44 transmits) instead of single MPDUs.
-    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges.
+    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges, data PPDUs.
     ``hist``: MPDUs transmitted per rate index.
     """
     slot = mac_cfg[0]
@@ -475,6 +532,7 @@ def run_link(
     cw_min = int(mac_cfg[7])
     cw_max = int(mac_cfg[8])
     n_u = uniforms.shape[0]
+    tmp = np.empty(2 * BA_WINDOW, dtype=np.int64)
     while True:
         if n_u - ms[M_RNG_POS] < RNG_RESERVE:
             return 0
@@ -522,8 +580,18 @@ def run_link(
                 if manager == MGR_MINSTREL:
                     # The BlockAck answering the BlockAckReq reports the in-flight MPDUs
                     # (HtFrameExchangeManager::ReceiveMpdu -> ReportAmpduTxStatus).
-                    _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, ms[M_BAR_NOK],
-                                  ms[M_BAR_N] - ms[M_BAR_NOK], end)
+                    _report_ampdu(
+                        ri,
+                        rf,
+                        mi,
+                        mf,
+                        gi,
+                        mcfg,
+                        sample_table,
+                        ms[M_BAR_NOK],
+                        ms[M_BAR_N] - ms[M_BAR_NOK],
+                        end,
+                    )
             else:
                 end = access + bar_dur[rate] + sifs + slot + timeout_extra
                 ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
@@ -534,13 +602,21 @@ def run_link(
                     ms[M_BAR_PENDING] = 0
                     ms[M_BAR_RETRIES] = 0
         else:
-            if aggregate:
-                n = min(ms[M_QUEUE], max_n[rate])
-                dur = ampdu_dur[rate, n]
-            else:
-                n = 1
-                dur = single_dur[rate]
+            out[4] += 1
+            # Compose the PSDU: retransmissions first, then new MPDUs, all inside the Block
+            # Ack window that starts at the oldest unacknowledged sequence number.
+            n_pend = ms[M_NPEND]
+            next_seq = ms[M_NEXT_SEQ]
+            w_start = pend[0] if n_pend > 0 else next_seq
+            cap = max_n[rate] if aggregate else 1
+            n_retx = min(n_pend, cap)
+            n_new = min(ms[M_QUEUE] - n_pend, w_start + BA_WINDOW - next_seq, cap - n_retx)
+            if n_new < 0:
+                n_new = 0
+            n = n_retx + n_new
+            dur = ampdu_dur[rate, n] if aggregate else single_dur[rate]
             n_ok = 0
+            n_fail = 0
             if det[s] != 0 and u[pos] < p_hdr_ok[s]:
                 p = p_mpdu_ok[s, rate]
                 if p >= 1.0:
@@ -549,8 +625,40 @@ def run_link(
                     for k in range(n):
                         if u[pos + 1 + k] < p:
                             n_ok += 1
+                        else:
+                            tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                            n_fail += 1
                     pos += n
+                else:
+                    for k in range(n):
+                        tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                        n_fail += 1
+            else:
+                for k in range(n):
+                    tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                    n_fail += 1
             pos += 1
+            # New pending list: failed retransmissions, unsent pending, failed new MPDUs (the
+            # sequence order is kept because tmp holds the failures in transmission order).
+            n_unsent = n_pend - n_retx
+            n_fail_retx = 0
+            while n_fail_retx < n_fail and tmp[n_fail_retx] < next_seq:
+                n_fail_retx += 1
+            # shift the unsent pending entries behind the failed retransmissions
+            for k in range(n_unsent):
+                tmp[n_fail + k] = pend[n_retx + k]
+            m = 0
+            for k in range(n_fail_retx):
+                pend[m] = tmp[k]
+                m += 1
+            for k in range(n_unsent):
+                pend[m] = tmp[n_fail + k]
+                m += 1
+            for k in range(n_fail_retx, n_fail):
+                pend[m] = tmp[k]
+                m += 1
+            ms[M_NPEND] = m
+            ms[M_NEXT_SEQ] = next_seq + n_new
             resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
             pos += 1
             hist[rate] += n
@@ -572,14 +680,14 @@ def run_link(
             if manager == MGR_MINSTREL:
                 if aggregate:
                     if resp_ok:
-                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table,
-                                      n_ok, n - n_ok, end)
+                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, n_ok, n - n_ok, end)
                     else:
                         _report_data_failed(ri, mi)
                         _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, 0, n, end)
                         if not mi[LONG_RETRY] < _count_retries(ri, mi):
                             # Minstrel refuses further retransmission: the MPDUs are dropped.
                             ms[M_QUEUE] -= n - n_ok
+                            _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail)
                             ms[M_BAR_PENDING] = 0
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
                 else:
@@ -589,6 +697,7 @@ def run_link(
                         _report_data_failed(ri, mi)
                         if not mi[LONG_RETRY] < _count_retries(ri, mi):
                             ms[M_QUEUE] -= 1 - n_ok
+                            _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail)
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
         ts[T_NEXT] = end
         ms[M_BACKOFF] = int(u[pos] * (ms[M_CW] + 1))

@@ -145,9 +145,15 @@ class LinkParams:
             v = _finite(name, getattr(self, name))
             if not 0.0 < v < 10.0:
                 raise ValueError(f"{name}: must be positive (seconds), got {v}")
-        for name, lo, hi in (("aifsn", 1, 15), ("cw_min", 1, 32767), ("cw_max", 1, 32767),
-                             ("max_ampdu_bytes", 0, 1048575), ("queue_packets", 1, 10**7),
-                             ("minstrel_ewma_level", 0, 100), ("minstrel_sample_columns", 1, 64)):
+        for name, lo, hi in (
+            ("aifsn", 1, 15),
+            ("cw_min", 1, 32767),
+            ("cw_max", 1, 32767),
+            ("max_ampdu_bytes", 0, 1048575),
+            ("queue_packets", 1, 10**7),
+            ("minstrel_ewma_level", 0, 100),
+            ("minstrel_sample_columns", 1, 64),
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
                 raise TypeError(f"{name}: expected an integer, got {type(v).__name__}")
@@ -168,14 +174,21 @@ class LinkParams:
 
     def snr_db(self, distance_m: ArrayLike) -> NDArray[np.float64]:
         """SNR in dB at ``distance_m`` under these settings."""
-        return propagation.snr_db(distance_m, self.tx_power_dbm, self.tx_gain_db,
-                                  self.rx_gain_db, self.friis_frequency_hz, self.bandwidth_hz,
-                                  self.noise_figure_db)
+        return propagation.snr_db(
+            distance_m,
+            self.tx_power_dbm,
+            self.tx_gain_db,
+            self.rx_gain_db,
+            self.friis_frequency_hz,
+            self.bandwidth_hz,
+            self.noise_figure_db,
+        )
 
     def rx_power_dbm(self, distance_m: ArrayLike) -> NDArray[np.float64]:
         """Received power in dBm at ``distance_m``."""
-        return propagation.rx_power_dbm(distance_m, self.tx_power_dbm, self.tx_gain_db,
-                                        self.rx_gain_db, self.friis_frequency_hz)
+        return propagation.rx_power_dbm(
+            distance_m, self.tx_power_dbm, self.tx_gain_db, self.rx_gain_db, self.friis_frequency_hz
+        )
 
 
 @dataclass(frozen=True)
@@ -190,6 +203,7 @@ class IntervalReport:
         mcs_histogram: MPDUs transmitted per HT MCS index (0..8 x streams - 1).
         mpdus_sent, mpdus_delivered: MPDU transmissions and successful receptions.
         exchanges: channel accesses (A-MPDU, single MPDU or BlockAckReq exchanges).
+        data_ppdus: exchanges that carried data (A-MPDUs or single MPDUs).
         mean_distance_m: mean of the distance samples, m.
     """
 
@@ -201,6 +215,7 @@ class IntervalReport:
     mpdus_sent: int = 0
     mpdus_delivered: int = 0
     exchanges: int = 0
+    data_ppdus: int = 0
     mean_distance_m: float = 0.0
 
     @property
@@ -236,12 +251,12 @@ def _rates(params: LinkParams) -> tuple[list[_Rate], list[int]]:
 
 
 @lru_cache(maxsize=32)
-def _grids(error_model: str, params_key: tuple, mpdu_bytes: int
-           ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def _grids(
+    error_model: str, params_key: tuple, mpdu_bytes: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Success probabilities on a 0.01 dB SNR grid: PHY header, data MPDU per rate, BlockAck."""
     bandwidth_hz, sgi, nss = params_key
-    params = LinkParams(bandwidth_hz=bandwidth_hz, short_guard_interval=sgi,
-                        spatial_streams=nss)
+    params = LinkParams(bandwidth_hz=bandwidth_hz, short_guard_interval=sgi, spatial_streams=nss)
     rates, _ = _rates(params)
     n = int(round((_SNR_GRID_MAX_DB - _SNR_GRID_MIN_DB) / _SNR_GRID_STEP_DB)) + 1
     grid = _SNR_GRID_MIN_DB + _SNR_GRID_STEP_DB * np.arange(n)
@@ -284,11 +299,15 @@ class Link:
         if not isinstance(params, LinkParams):
             raise TypeError(f"params: expected LinkParams, got {type(params).__name__}")
         if rate_manager not in RATE_MANAGERS:
-            raise ValueError(f"rate_manager: unknown rate manager {rate_manager!r}; choose from "
-                             f"{', '.join(RATE_MANAGERS)}")
+            raise ValueError(
+                f"rate_manager: unknown rate manager {rate_manager!r}; choose from "
+                f"{', '.join(RATE_MANAGERS)}"
+            )
         if error_model not in ERROR_MODELS:
-            raise ValueError(f"error_model: unknown error model {error_model!r}; choose from "
-                             f"{', '.join(ERROR_MODELS)}")
+            raise ValueError(
+                f"error_model: unknown error model {error_model!r}; choose from "
+                f"{', '.join(ERROR_MODELS)}"
+            )
         load = _finite("offered_load_mbps", offered_load_mbps)
         if not 0.0 <= load <= 10_000.0:
             raise ValueError(f"offered_load_mbps: must be within 0..10000, got {load}")
@@ -299,8 +318,10 @@ class Link:
         if isinstance(constant_mcs, bool) or not isinstance(constant_mcs, (int, np.integer)):
             raise TypeError("constant_mcs: expected an integer")
         if not 0 <= constant_mcs < 8 * params.spatial_streams:
-            raise ValueError(f"constant_mcs: must be within 0..{8 * params.spatial_streams - 1},"
-                             f" got {constant_mcs}")
+            raise ValueError(
+                f"constant_mcs: must be within 0..{8 * params.spatial_streams - 1},"
+                f" got {constant_mcs}"
+            )
         self.params = params
         self.rate_manager = rate_manager
         self.error_model = error_model
@@ -316,8 +337,14 @@ class Link:
         rates, group_streams = _rates(p)
         self._rate_list = rates
         n_r = len(rates)
-        mpdu = (self.packet_bytes + d.UDP_HEADER_BYTES + d.IPV4_HEADER_BYTES + d.LLC_SNAP_BYTES
-                + d.MAC_HEADER_QOS_BYTES + d.FCS_BYTES)
+        mpdu = (
+            self.packet_bytes
+            + d.UDP_HEADER_BYTES
+            + d.IPV4_HEADER_BYTES
+            + d.LLC_SNAP_BYTES
+            + d.MAC_HEADER_QOS_BYTES
+            + d.FCS_BYTES
+        )
         sub = mpdu + d.AMPDU_DELIMITER_BYTES
         sub_padded = (sub + 3) // 4 * 4
         self.mpdu_bytes = mpdu
@@ -339,8 +366,11 @@ class Link:
                 size = (n - 1) * sub_padded + sub
                 dur = phy.ht_ppdu_duration_s(size, m)
                 ampdu_dur[r, n] = dur
-                if (p.max_ampdu_bytes > 0 and size <= p.max_ampdu_bytes
-                        and dur <= d.HT_PPDU_MAX_DURATION_S):
+                if (
+                    p.max_ampdu_bytes > 0
+                    and size <= p.max_ampdu_bytes
+                    and dur <= d.HT_PPDU_MAX_DURATION_S
+                ):
                     best = n
             max_n[r] = best
             c_rate = phy.control_rate_bps(m.data_rate_bps)
@@ -360,22 +390,37 @@ class Link:
         self._data_rate = np.array([r.mcs.data_rate_bps for r in rates])
         self._mcs_of_rate = np.array([r.mcs.index for r in rates], dtype=np.int64)
         self._hdr_grid, self._mpdu_grid, self._ctrl_grid = _grids(
-            self.error_model, (p.bandwidth_hz, p.short_guard_interval, p.spatial_streams), mpdu)
+            self.error_model, (p.bandwidth_hz, p.short_guard_interval, p.spatial_streams), mpdu
+        )
         aifs = p.sifs_s + p.aifsn * p.slot_s
-        self._mac_cfg = np.array([
-            p.slot_s, p.sifs_s, aifs, _BA_TIMEOUT_RX_START_S, float(self.packet_bytes),
-            (self.packet_bytes * 8 / (self.offered_load_mbps * 1e6)
-             if self.offered_load_mbps > 0 else 0.0),
-            float(p.queue_packets), float(p.cw_min), float(p.cw_max)])
+        self._mac_cfg = np.array(
+            [
+                p.slot_s,
+                p.sifs_s,
+                aifs,
+                _BA_TIMEOUT_RX_START_S,
+                float(self.packet_bytes),
+                (
+                    self.packet_bytes * 8 / (self.offered_load_mbps * 1e6)
+                    if self.offered_load_mbps > 0
+                    else 0.0
+                ),
+                float(p.queue_packets),
+                float(p.cw_min),
+                float(p.cw_max),
+            ]
+        )
         # Expected exchange time per rate at full aggregation (for the ideal manager).
         nmax = max_n
-        self._ideal_den = (ampdu_dur[np.arange(n_r), nmax] + aifs + p.cw_min / 2 * p.slot_s
-                           + p.sifs_s + ba)
+        self._ideal_den = (
+            ampdu_dur[np.arange(n_r), nmax] + aifs + p.cw_min / 2 * p.slot_s + p.sifs_s + ba
+        )
         self._ideal_num = nmax * self.packet_bytes * 8.0
         # MAC state.
         self._ms = np.zeros(_core.N_MS, dtype=np.int64)
         self._ms[_core.M_CW] = p.cw_min
         self._ts = np.zeros(_core.N_TS)
+        self._pend = np.zeros(_core.BA_WINDOW, dtype=np.int64)
         self._ms[_core.M_BACKOFF] = int(self._rng.integers(0, p.cw_min, endpoint=True))
         self._uniforms = self._rng.random(_RNG_BLOCK)
         # Minstrel-HT state.
@@ -391,25 +436,38 @@ class Link:
         self._mf = np.zeros(1)
         self._gi = np.zeros((_core.N_GI, n_g), dtype=np.int64)
         self._gi[_core.G_STREAMS] = group_streams
-        self._mcfg = np.array([p.minstrel_update_interval_s, float(p.minstrel_ewma_level),
-                               p.slot_s, p.sifs_s + 68e-6])  # WifiPhy::GetBlockAckTxTime 68 us
+        self._mcfg = np.array(
+            [p.minstrel_update_interval_s, float(p.minstrel_ewma_level), p.slot_s, p.sifs_s + 68e-6]
+        )  # WifiPhy::GetBlockAckTxTime 68 us
         self._sample_table = self._init_sample_table(p.minstrel_sample_columns)
-        _core.minstrel_init(self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg,
-                            self._sample_table, 0.0)
+        _core.minstrel_init(
+            self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg, self._sample_table, 0.0
+        )
         self._constant_rate = int(np.flatnonzero(self._mcs_of_rate == self.constant_mcs)[0])
-        self._manager_kind = {"minstrel-ht": _core.MGR_MINSTREL, "ideal": _core.MGR_IDEAL,
-                              "constant": _core.MGR_CONSTANT}[self.rate_manager]
+        self._manager_kind = {
+            "minstrel-ht": _core.MGR_MINSTREL,
+            "ideal": _core.MGR_IDEAL,
+            "constant": _core.MGR_CONSTANT,
+        }[self.rate_manager]
         self._clock_s = 0.0
         lam = d.SPEED_OF_LIGHT_M_S / p.friis_frequency_hz
-        self._friis_const_db = (20.0 * math.log10(4.0 * math.pi / lam)
-                                + 10.0 * math.log10(d.FRIIS_SYSTEM_LOSS))
+        self._friis_const_db = 20.0 * math.log10(4.0 * math.pi / lam) + 10.0 * math.log10(
+            d.FRIIS_SYSTEM_LOSS
+        )
         self._eirp_dbm = p.tx_power_dbm + p.tx_gain_db + p.rx_gain_db
         self._noise_dbm = propagation.noise_power_dbm(p.bandwidth_hz, p.noise_figure_db)
-        self._link_cfg = np.array([
-            self._eirp_dbm, self._friis_const_db, d.FRIIS_MIN_LOSS_DB, self._noise_dbm,
-            0.0 if p.min_rssi_dbm is None else 1.0,
-            0.0 if p.min_rssi_dbm is None else float(p.min_rssi_dbm),
-            p.preamble_threshold_db, _SNR_GRID_MIN_DB])
+        self._link_cfg = np.array(
+            [
+                self._eirp_dbm,
+                self._friis_const_db,
+                d.FRIIS_MIN_LOSS_DB,
+                self._noise_dbm,
+                0.0 if p.min_rssi_dbm is None else 1.0,
+                0.0 if p.min_rssi_dbm is None else float(p.min_rssi_dbm),
+                p.preamble_threshold_db,
+                _SNR_GRID_MIN_DB,
+            ]
+        )
         self._buf_n = 0
         self._alloc(16)
 
@@ -481,21 +539,60 @@ class Link:
         p_ctrl = self._p_ctrl[:n]
         ideal = self._ideal[:n]
         snr_sum = _core.prepare_samples(
-            dist, self._link_cfg, self._hdr_grid, self._mpdu_grid, self._ctrl_grid,
-            self._ideal_num, self._ideal_den, self._manager_kind == _core.MGR_IDEAL,
-            det, p_hdr, p_mpdu, p_ctrl, ideal)
+            dist,
+            self._link_cfg,
+            self._hdr_grid,
+            self._mpdu_grid,
+            self._ctrl_grid,
+            self._ideal_num,
+            self._ideal_den,
+            self._manager_kind == _core.MGR_IDEAL,
+            det,
+            p_hdr,
+            p_mpdu,
+            p_ctrl,
+            ideal,
+        )
         t0 = self._clock_s
         t1 = t0 + dist.size * dt
-        out = np.zeros(4)
+        out = np.zeros(5)
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
         while True:
             done = _core.run_link(
-                t0, t1, dt, n, det, p_hdr, p_mpdu, p_ctrl, ideal,
-                self._ampdu_dur, self._single, self._max_n, self._ctrl_idx, self._ba,
-                self._ack, self._bar, self._mac_cfg, self._manager_kind, self._constant_rate,
+                t0,
+                t1,
+                dt,
+                n,
+                det,
+                p_hdr,
+                p_mpdu,
+                p_ctrl,
+                ideal,
+                self._ampdu_dur,
+                self._single,
+                self._max_n,
+                self._ctrl_idx,
+                self._ba,
+                self._ack,
+                self._bar,
+                self._mac_cfg,
+                self._manager_kind,
+                self._constant_rate,
                 p.minstrel_aggregate_samples,
-                self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg,
-                self._sample_table, self._ms, self._ts, self._uniforms, out, hist)
+                self._ri,
+                self._rf,
+                self._mi,
+                self._mf,
+                self._gi,
+                self._mcfg,
+                self._sample_table,
+                self._ms,
+                self._ts,
+                self._pend,
+                self._uniforms,
+                out,
+                hist,
+            )
             if done:
                 break
             self._uniforms = self._rng.random(_RNG_BLOCK)
@@ -514,5 +611,6 @@ class Link:
             mpdus_sent=int(out[2]),
             mpdus_delivered=int(out[1]),
             exchanges=int(out[3]),
+            data_ppdus=int(out[4]),
             mean_distance_m=float(dist.sum() / dist.size),
         )

@@ -105,3 +105,28 @@ def test_relay_flows_within_target(path):
             ns3 = sum(r[key] for r in rs) / n
             assert abs(rep.flow_mbps[k] - ns3) <= tolerance_mbps(ns3), (pos, key, ns3,
                                                                        rep.flow_mbps[k])
+
+
+MAC_CURVES = [r for r in CURVES if r.rows and "tx_per_mpdu" in r.rows[0]]
+
+
+@pytest.mark.parametrize("ref", MAC_CURVES, ids=[r.path.stem for r in MAC_CURVES])
+def test_mac_counters_match_ns3(ref):
+    """Transmissions per MPDU and MPDUs per A-MPDU (ns-3's sender-side counters) at the
+    distances where ns-3 delivers traffic steadily: within 5 % (every fourth distance)."""
+    checked = 0
+    for i, row in enumerate(ref.rows):
+        if i % 4 or row["mean_mbps"] <= 1.0 or row["min_mbps"] < 0.5 * row["max_mbps"]:
+            continue
+        link = Link(ref.params, ref.rate_manager, ref.error_model, seed=1)
+        link.advance([row["distance_m"]] * 2, 1.0)
+        rep = link.advance([row["distance_m"]] * 10, 1.0)
+        if (abs(rep.throughput_mbps - row["mean_mbps"]) > tolerance_mbps(row["mean_mbps"])
+                or rep.dominant_mcs != int(row["top_mcs"])):
+            continue  # a bimodal point: another MCS than ns-3's run (the curve test counts them)
+        assert rep.mpdus_sent / rep.mpdus_delivered == pytest.approx(row["tx_per_mpdu"],
+                                                                    rel=0.05), row
+        assert rep.mpdus_sent / rep.data_ppdus == pytest.approx(row["mpdus_per_psdu"],
+                                                               rel=0.05), row
+        checked += 1
+    assert checked >= 2
