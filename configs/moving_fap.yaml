@@ -15,8 +15,9 @@ nodes:
       - {t_s: 20, position_m: [600, 600]}
       - {t_s: 91, position_m: [1000, 1000]}
       - {t_s: 186, position_m: [700, 300]}
-radio:
+radio:  # the paper's settings, deduced in docs/radio.md: Friis at ns-3's 5.15 GHz, no -82 dBm cliff
   min_rssi_dbm: null
+  error_model: yans
 links:
   - {source: backhaul, sink: fgw}
   - {source: fgw, sink: fap}

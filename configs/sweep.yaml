@@ -9,8 +9,9 @@ nodes:
   - {name: backhaul, role: backhaul, position_m: [0, 0]}
   - {name: fgw, role: fgw, position_m: [25, 25]}
   - {name: fap, role: fap, position_m: [1000, 1000]}
-radio:
+radio:  # the paper's settings, deduced in docs/radio.md: Friis at ns-3's 5.15 GHz, no -82 dBm cliff
   min_rssi_dbm: null
+  error_model: yans
 links:
   - {source: backhaul, sink: fgw}
   - {source: fgw, sink: fap}

@@ -8,8 +8,9 @@ nodes:
   - {name: fgw, role: fgw, position_m: [25, 25]}
   - {name: fap1, role: fap, position_m: [1000, 1000]}
   - {name: fap2, role: fap, position_m: [1000, 0]}
-radio:
+radio:  # the paper's settings, deduced in docs/radio.md: Friis at ns-3's 5.15 GHz, no -82 dBm cliff
   min_rssi_dbm: null
+  error_model: yans
 links:
   - {source: backhaul, sink: fgw}
   - {source: fgw, sink: fap1}

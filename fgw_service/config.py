@@ -225,6 +225,8 @@ class EpisodeSettings(_Strict):
 
     decision_interval_s: float = Field(1.0, gt=0, le=60)
     step_m: float = Field(25.0, gt=0, le=500)
+    # the action shim's runaway bound: a setpoint never more than this from the flown FGW
+    max_lead_m: float | None = Field(50.0, gt=0)
     length_s: float = Field(100.0, gt=0, le=86_400)
     random_start: bool = False
     seed: Annotated[int, Field(ge=0)] = 0
@@ -236,6 +238,8 @@ class ObservationSettings(_Strict):
 
     include_throughput: bool = True
     throughput_scale_mbps: PositiveFloat = 70.0
+    # this project's addition: where the setpoint is relative to the flown FGW (docs/policy.md)
+    include_setpoint: bool = True
 
 
 class TrafficSettings(_Strict):
@@ -325,13 +329,14 @@ class Scenario(_Strict):
             defaults = RadioSettings.model_validate(radio).model_dump()
         except ValidationError:
             return data  # reported under ``radio.*`` by the normal validation
-        merged = [
-            {**defaults, **link} if isinstance(link, Mapping) else link for link in links
-        ]
+        merged = [{**defaults, **link} if isinstance(link, Mapping) else link for link in links]
         return {**data, "links": merged}
 
     @model_validator(mode="after")
     def _check_topology(self) -> Scenario:
+        lead = self.episode.max_lead_m
+        if lead is not None and lead < self.episode.step_m:
+            raise ValueError(f"episode.max_lead_m ({lead}) must be at least step_m")
         names = [n.name for n in self.nodes]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
@@ -340,8 +345,7 @@ class Scenario(_Strict):
         for role in (Role.BACKHAUL, Role.FGW):
             if len(by_role[role]) != 1:
                 raise ValueError(
-                    f"nodes: need exactly one node with role {role.value}, "
-                    f"got {len(by_role[role])}"
+                    f"nodes: need exactly one node with role {role.value}, got {len(by_role[role])}"
                 )
         if not by_role[Role.FAP]:
             raise ValueError("nodes: need at least one node with role fap")

@@ -34,15 +34,16 @@ class PositioningEnv(gym.Env):
 
     ## Action Space
     ``Discrete(5)``: 0 Left (-x), 1 Right (+x), 2 Up (+y), 3 Down (-y), 4 Same. A move that
-    would leave the venue, or put the setpoint more than ``max_lead_m`` (two cells) from the
+    would leave the venue, or put the setpoint more than ``episode.max_lead_m`` from the
     vehicle, holds the setpoint (:mod:`fgw_service.policy.actions`).
 
     ## Observation Space
     ``Box(-1, 2, (n,), float32)``, see :class:`~fgw_service.policy.observation.ObservationBuilder`:
     the FGW's x / width and y / height, its distance to the Backhaul and to each FAP over the
     venue diagonal, and (when ``observation.include_throughput``) each link's throughput over the
-    last interval over ``observation.throughput_scale_mbps``. ``info["raw"]`` holds the same in
-    metres and Mbit/s.
+    last interval over ``observation.throughput_scale_mbps``, and (when
+    ``observation.include_setpoint``, this project's addition) the setpoint's offset from the FGW
+    over ``episode.max_lead_m``. ``info["raw"]`` holds the same in metres and Mbit/s.
 
     ## Rewards
     The paper's balance reward ``a + b - w |a - b|`` (``w = reward.imbalance_weight``, 2):
@@ -61,7 +62,6 @@ class PositioningEnv(gym.Env):
     ## Arguments
     ``config``: a scenario YAML path or a loaded :class:`~fgw_service.config.Scenario`.
     ``random_start``: overrides ``episode.random_start`` (True for training, False to evaluate).
-    ``max_lead_m``: the shim's runaway bound (None: the paper's teleporting setpoints).
 
     ## Version History
     * v0: the paper's three scenarios on JSBSim flight and Minstrel-HT links.
@@ -73,7 +73,6 @@ class PositioningEnv(gym.Env):
         self,
         config: str | Path | Scenario,
         random_start: bool | None = None,
-        max_lead_m: float | None = 50.0,
     ) -> None:
         super().__init__()
         if isinstance(config, Scenario):
@@ -85,7 +84,10 @@ class PositioningEnv(gym.Env):
         s = self.scenario
         self.random_start = s.episode.random_start if random_start is None else bool(random_start)
         self.shim = ActionShim(
-            s.venue.width_m, s.venue.height_m, step_m=s.episode.step_m, max_lead_m=max_lead_m
+            s.venue.width_m,
+            s.venue.height_m,
+            step_m=s.episode.step_m,
+            max_lead_m=s.episode.max_lead_m,
         )
         self.builder = ObservationBuilder(
             s.venue.width_m,
@@ -93,6 +95,11 @@ class PositioningEnv(gym.Env):
             n_faps=len(s.faps),
             include_throughput=s.observation.include_throughput,
             throughput_scale_mbps=s.observation.throughput_scale_mbps,
+            setpoint_lead_m=(
+                (s.episode.max_lead_m or 2 * s.episode.step_m)
+                if s.observation.include_setpoint
+                else None
+            ),
         )
         self.action_space = spaces.Discrete(len(Action))
         self.observation_space = spaces.Box(LOW, HIGH, (self.builder.size,), dtype=np.float32)
@@ -129,7 +136,11 @@ class PositioningEnv(gym.Env):
         zeros = [0.0] * len(s.links) if s.observation.include_throughput else None
         positions = self.world.positions_m()
         obs, raw = self.builder.build(
-            fgw_xy, positions[s.backhaul.name][:2], [positions[f.name][:2] for f in s.faps], zeros
+            fgw_xy,
+            positions[s.backhaul.name][:2],
+            [positions[f.name][:2] for f in s.faps],
+            zeros,
+            self.shim.setpoint_m,
         )
         return obs, {"raw": raw.as_dict(), "setpoint_m": list(self.shim.setpoint_m)}
 
@@ -169,7 +180,11 @@ class PositioningEnv(gym.Env):
         pos = result.positions_m
         tput = result.link_throughputs_mbps if s.observation.include_throughput else None
         return self.builder.build(
-            pos[s.fgw.name][:2], pos[s.backhaul.name][:2], [pos[f.name][:2] for f in s.faps], tput
+            pos[s.fgw.name][:2],
+            pos[s.backhaul.name][:2],
+            [pos[f.name][:2] for f in s.faps],
+            tput,
+            self.shim.setpoint_m,
         )
 
     def _reward(self, result: WorldStep) -> float:

@@ -9,7 +9,13 @@ Mbit/s for ``info`` and the flight record.
 Layout (``n`` FAPs, ``k = n + 1`` links: Backhaul -> FGW, then FGW -> each FAP)::
 
     [x / width, y / height, d_backhaul / diag, d_fap_1 / diag, ..., d_fap_n / diag,
-     T_link_1 / scale, ..., T_link_k / scale]          # the throughputs only if included
+     T_link_1 / scale, ..., T_link_k / scale,          # the throughputs only if included
+     (sx - x) / lead, (sy - y) / lead]                 # the setpoint's lead, only if included
+
+The setpoint's lead is this project's addition to the paper's observation: the paper's FGW
+reached each setpoint within the decision interval, ours flies there under JSBSim and may lag
+up to the shim's ``max_lead_m``; without the lead the policy could not tell a vehicle at rest
+from one still under way to a setpoint 50 m ahead (the state would not be Markov).
 
 ``diag`` is the venue's diagonal and ``scale`` the throughput scale (by default the offered load).
 Positions outside the venue and throughputs above the scale give values beyond [0, 1]; the
@@ -38,6 +44,7 @@ class RawObservation:
     fgw_xy_m: tuple[float, float]
     distances_m: tuple[float, ...]  # to the Backhaul, then each FAP
     throughputs_mbps: tuple[float, ...] | None  # per link, or None when not observed
+    setpoint_m: tuple[float, float] | None = None  # the FGW's setpoint, when observed
 
     def as_dict(self) -> dict:
         """A JSON-ready mapping."""
@@ -47,6 +54,7 @@ class RawObservation:
             "throughputs_mbps": (
                 None if self.throughputs_mbps is None else list(self.throughputs_mbps)
             ),
+            "setpoint_m": None if self.setpoint_m is None else list(self.setpoint_m),
         }
 
 
@@ -58,6 +66,8 @@ class ObservationBuilder:
         n_faps: how many FAPs the scenario has (one link per FAP plus the backhaul link).
         include_throughput: whether per-link throughput is part of the observation.
         throughput_scale_mbps: divides throughputs (the offered load, 70 Mbit/s in the paper).
+        setpoint_lead_m: when given, the setpoint's offset from the FGW divided by this is part
+            of the observation (the action shim's ``max_lead_m``).
     """
 
     def __init__(
@@ -67,6 +77,7 @@ class ObservationBuilder:
         n_faps: int,
         include_throughput: bool,
         throughput_scale_mbps: float = 70.0,
+        setpoint_lead_m: float | None = None,
     ) -> None:
         if not (width_m > 0 and height_m > 0):
             raise ValueError(f"width_m and height_m must be positive, got {width_m}, {height_m}")
@@ -79,12 +90,18 @@ class ObservationBuilder:
         self.n_faps = n_faps
         self.include_throughput = include_throughput
         self.throughput_scale_mbps = float(throughput_scale_mbps)
+        if setpoint_lead_m is not None and not (
+            math.isfinite(setpoint_lead_m) and setpoint_lead_m > 0
+        ):
+            raise ValueError(f"setpoint_lead_m must be positive or None, got {setpoint_lead_m}")
+        self.setpoint_lead_m = setpoint_lead_m
         self.diag_m = math.hypot(width_m, height_m)
 
     @property
     def size(self) -> int:
         """Length of the observation vector."""
-        return 2 + (1 + self.n_faps) + ((1 + self.n_faps) if self.include_throughput else 0)
+        links = (1 + self.n_faps) if self.include_throughput else 0
+        return 2 + (1 + self.n_faps) + links + (2 if self.setpoint_lead_m is not None else 0)
 
     @property
     def names(self) -> list[str]:
@@ -92,6 +109,8 @@ class ObservationBuilder:
         names = ["x", "y", "d_backhaul"] + [f"d_fap{i + 1}" for i in range(self.n_faps)]
         if self.include_throughput:
             names += ["t_backhaul_fgw"] + [f"t_fgw_fap{i + 1}" for i in range(self.n_faps)]
+        if self.setpoint_lead_m is not None:
+            names += ["lead_x", "lead_y"]
         return names
 
     def raw(
@@ -100,6 +119,7 @@ class ObservationBuilder:
         backhaul_xy_m: Sequence[float],
         fap_xy_m: Sequence[Sequence[float]],
         throughputs_mbps: Sequence[float] | None = None,
+        setpoint_m: Sequence[float] | None = None,
     ) -> RawObservation:
         """The observation in physical units; validates every input."""
         fgw = as_xy(fgw_xy_m, "fgw_xy_m")
@@ -118,7 +138,12 @@ class ObservationBuilder:
             tput = tuple(float(t) for t in throughputs_mbps)
             if not all(math.isfinite(t) and t >= 0 for t in tput):
                 raise ValueError(f"throughputs_mbps must be finite and >= 0, got {tput}")
-        return RawObservation(fgw, distances, tput)
+        setpoint = None
+        if self.setpoint_lead_m is not None:
+            if setpoint_m is None:
+                raise ValueError("setpoint_m is needed: the observation includes the lead")
+            setpoint = as_xy(setpoint_m, "setpoint_m")
+        return RawObservation(fgw, distances, tput, setpoint)
 
     def vector(self, raw: RawObservation) -> np.ndarray:
         """The normalised float32 observation for the policy, clipped to [LOW, HIGH]."""
@@ -127,6 +152,9 @@ class ObservationBuilder:
         if self.include_throughput:
             assert raw.throughputs_mbps is not None
             values += [t / self.throughput_scale_mbps for t in raw.throughputs_mbps]
+        if self.setpoint_lead_m is not None:
+            assert raw.setpoint_m is not None
+            values += [(raw.setpoint_m[i] - raw.fgw_xy_m[i]) / self.setpoint_lead_m for i in (0, 1)]
         return np.clip(np.asarray(values, dtype=np.float32), LOW, HIGH)
 
     def build(
@@ -135,7 +163,8 @@ class ObservationBuilder:
         backhaul_xy_m: Sequence[float],
         fap_xy_m: Sequence[Sequence[float]],
         throughputs_mbps: Sequence[float] | None = None,
+        setpoint_m: Sequence[float] | None = None,
     ) -> tuple[np.ndarray, RawObservation]:
         """Both views at once: the normalised vector and the raw quantities."""
-        raw = self.raw(fgw_xy_m, backhaul_xy_m, fap_xy_m, throughputs_mbps)
+        raw = self.raw(fgw_xy_m, backhaul_xy_m, fap_xy_m, throughputs_mbps, setpoint_m)
         return self.vector(raw), raw

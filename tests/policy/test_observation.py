@@ -45,3 +45,13 @@ def test_values_far_outside_are_clipped_to_the_space() -> None:
     b = ObservationBuilder(100, 100, n_faps=1, include_throughput=True, throughput_scale_mbps=10)
     vec, _ = b.build((500, -500), (0, 0), [(0, 0)], [100.0, 0.0])
     assert vec.max() <= 2.0 and vec.min() >= -1.0
+
+
+def test_setpoint_lead_is_observed_when_asked() -> None:
+    b = ObservationBuilder(1000, 1000, n_faps=1, include_throughput=False, setpoint_lead_m=50)
+    vec, raw = b.build((500, 500), (0, 0), [(1000, 1000)], None, setpoint_m=(525, 450))
+    assert b.names[-2:] == ["lead_x", "lead_y"] and vec.shape == (6,)
+    np.testing.assert_allclose(vec[-2:], [0.5, -1.0])
+    assert raw.as_dict()["setpoint_m"] == [525.0, 450.0]
+    with pytest.raises(ValueError, match="setpoint_m is needed"):
+        b.build((500, 500), (0, 0), [(1000, 1000)], None)

@@ -1,0 +1,105 @@
+"""Training, evaluation and their commands, on short runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fgw_service.cli import main
+from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.evaluate import evaluate, seconds_to_fraction
+from fgw_service.policy.train import load_policy, train
+from tests.conftest import CONFIGS
+from tests.policy.conftest import scenario
+
+
+def _episode_return(s, act, seed: int, start=(850.0, 850.0)) -> float:
+    env = PositioningEnv(s, random_start=False)
+    obs, _ = env.reset(seed=seed, options={"fgw_start_m": start})
+    total, done = 0.0, False
+    while not done:
+        obs, r, term, trunc, _ = env.step(act(obs))
+        total += r
+        done = term or trunc
+    return total
+
+
+def test_short_training_beats_a_random_policy(tmp_path) -> None:
+    # a start far from the balanced point, near the FAP: random moves stay poor there
+    s = scenario(
+        "asymmetric", length_s=30, dqn={"learning_starts": 200, "exploration_fraction": 0.5}
+    )
+    summary = train(
+        s,
+        tmp_path,
+        timesteps=3000,
+        seed=0,
+        n_envs=1,
+        progress=False,
+        command=["fgw-service", "train", "test"],
+    )
+    assert summary["timesteps"] == 3000
+    for name in ("model.zip", "config.yaml", "command.txt", "summary.json"):
+        assert (tmp_path / name).is_file(), name
+    assert (tmp_path / "command.txt").read_text().strip() == "fgw-service train test"
+    assert list((tmp_path / "checkpoints").glob("step_*.zip"))
+    model = load_policy(tmp_path / "model.zip")
+    rng = np.random.default_rng(0)
+    trained = _episode_return(s, lambda o: int(model.predict(o, deterministic=True)[0]), seed=0)
+    random = _episode_return(s, lambda o: int(rng.integers(5)), seed=0)
+    assert trained > random
+
+
+def test_training_refuses_to_overwrite_and_resumes(tmp_path) -> None:
+    s = scenario("asymmetric", length_s=10)
+    train(s, tmp_path, timesteps=300, seed=1, n_envs=1, progress=False, command=["x"])
+    with pytest.raises(ValueError, match="already holds a trained model"):
+        train(s, tmp_path, timesteps=300, seed=1, n_envs=1, progress=False, command=["x"])
+    again = train(
+        s, tmp_path, timesteps=600, seed=1, n_envs=1, resume=True, progress=False, command=["x"]
+    )
+    assert again["resumed_from"] == "step_300.zip" and again["timesteps"] == 600
+
+
+def test_seconds_to_fraction_uses_a_rolling_mean() -> None:
+    times = [1, 2, 3, 4, 5, 6]
+    assert seconds_to_fraction([0, 10, 0, 9, 9, 9], times, 9.0) == 6.0
+    assert seconds_to_fraction([0, 0, 0], times[:3], 1.0) is None
+
+
+def test_evaluate_writes_the_documented_metrics(tmp_path) -> None:
+    s = scenario("asymmetric", length_s=25)
+    metrics = evaluate(s, tmp_path, model=None, episodes=1, seed=0)
+    on_disk = json.loads((tmp_path / "metrics.json").read_text())
+    assert on_disk["oracle"]["min_throughput_mbps"] == metrics["oracle"]["min_throughput_mbps"]
+    run = on_disk["runs"]["equal_snr"][0]
+    for key in (
+        "final_position_m",
+        "final_distances_m",
+        "throughput_mbps",
+        "last20s_min_throughput_mbps",
+        "seconds_to_90pct_oracle",
+        "distance_flown_m",
+    ):
+        assert key in run, key
+    assert len(run["throughput_mbps"]["fgw"]) == 25
+    assert run["last20s_min_throughput_mbps"] == pytest.approx(
+        min(np.mean(v[-20:]) for v in run["throughput_mbps"].values())
+    )
+    assert run["distance_flown_m"] > 0
+    for png in ("trajectories.png", "throughput_equal_snr.png"):
+        assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_commands_refuse_bad_input_in_one_line(tmp_path, capsys) -> None:
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    missing = str(tmp_path / "none.zip")
+    assert main(["evaluate", cfg, "--policy", missing, "--out", str(tmp_path)]) == 2
+    assert "none.zip: no such file" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["train", cfg, "--out", str(tmp_path), "--timesteps", "-5"])
+    assert info.value.code == 2 and "--timesteps" in capsys.readouterr().err
+    assert main(["sweep", cfg, "--out", str(tmp_path)]) == 2
+    assert "no 'sweep' block" in capsys.readouterr().err
