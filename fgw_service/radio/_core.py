@@ -94,7 +94,8 @@ M_BAR_N = 6  # MPDUs of the A-MPDU whose BlockAck was missed
 M_BAR_NOK = 7  # of which the receiver got
 M_NPEND = 8  # MPDUs awaiting retransmission (their sequence numbers are in ``pend``)
 M_NEXT_SEQ = 9  # sequence number of the next new MPDU
-N_MS = 10
+M_QHEAD = 10  # ring index of the oldest new (never sent) packet in ``qt``
+N_MS = 11
 
 #: HT Block Ack window (originator buffer size), MPDUs.
 BA_WINDOW = 64
@@ -471,11 +472,23 @@ def prepare_samples(
 # The link: EDCA, A-MPDU, Block Ack, per-MPDU losses, offered load
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail):
+def _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail):
     """Remove the just-sent failed MPDUs from the pending list (keep the unsent ones)."""
     for k in range(n_unsent):
         pend[k] = pend[n_fail_retx + k]
+        pend_t[k] = pend_t[n_fail_retx + k]
     ms[M_NPEND] = n_unsent
+
+
+@njit(cache=True)
+def _record_fail(tmp, tmp_t, i, k, n_retx, pend, pend_t, next_seq, qt, qhead, queue_cap):
+    """Note the k-th MPDU of the PSDU (sequence number, enqueue time) as failed, at slot i."""
+    if k < n_retx:
+        tmp[i] = pend[k]
+        tmp_t[i] = pend_t[k]
+    else:
+        tmp[i] = next_seq + (k - n_retx)
+        tmp_t[i] = qt[(qhead + k - n_retx) % queue_cap]
 
 
 @njit(cache=True)
@@ -510,6 +523,8 @@ def run_link(
     ms,
     ts,
     pend,
+    pend_t,
+    qt,
     uniforms,
     out,
     hist,
@@ -519,7 +534,8 @@ def run_link(
     ``mac_cfg``: slot, sifs, aifs, ack timeout extra, payload bytes, arrival interval (s; 0 for
     no traffic), queue capacity, cw_min, cw_max. ``sample_aggregation``: Minstrel-HT's sample
     frames are A-MPDUs like any other (what ns-3 3.44 transmits) instead of single MPDUs.
-    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges, data PPDUs.
+    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges, data PPDUs,
+    MPDUs dropped by the queue's MaxDelay. ``mac_cfg[9]``: MaxDelay, s (0: none).
     ``hist``: MPDUs transmitted per rate index.
     """
     slot = mac_cfg[0]
@@ -532,24 +548,62 @@ def run_link(
     cw_min = int(mac_cfg[7])
     cw_max = int(mac_cfg[8])
     n_u = uniforms.shape[0]
+    max_delay = mac_cfg[9]
     tmp = np.empty(2 * BA_WINDOW, dtype=np.int64)
+    tmp_t = np.empty(2 * BA_WINDOW)
     while True:
         if n_u - ms[M_RNG_POS] < RNG_RESERVE:
             return 0
         access = ts[T_NEXT] + aifs + ms[M_BACKOFF] * slot
         # Application packets that arrived by the time the backoff ends.
         if arrival_dt > 0.0 and access >= ts[T_ARRIVAL]:
-            n_new = int((access - ts[T_ARRIVAL]) / arrival_dt) + 1
-            ts[T_ARRIVAL] += n_new * arrival_dt
-            ms[M_QUEUE] = min(queue_cap, ms[M_QUEUE] + n_new)
+            n_arr = int((access - ts[T_ARRIVAL]) / arrival_dt) + 1
+            n_adm = min(n_arr, queue_cap - ms[M_QUEUE])  # drop-tail: the rest is lost
+            n_q = ms[M_QUEUE] - ms[M_NPEND]
+            for k in range(n_adm):
+                qt[(ms[M_QHEAD] + n_q + k) % queue_cap] = ts[T_ARRIVAL] + k * arrival_dt
+            ms[M_QUEUE] += n_adm
+            ts[T_ARRIVAL] += n_arr * arrival_dt
         if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
             if arrival_dt <= 0.0 or ts[T_ARRIVAL] >= t_end:
                 return 1
             access = ts[T_ARRIVAL]
+            qt[ms[M_QHEAD] % queue_cap] = ts[T_ARRIVAL]
             ts[T_ARRIVAL] += arrival_dt
             ms[M_QUEUE] = 1
         if access >= t_end:
             return 1
+        if max_delay > 0.0:
+            # WifiMacQueue MaxDelay: MPDUs queued longer are dropped. A dropped MPDU that had
+            # been sent (a retransmission) moves the Block Ack window: BlockAckReq follows.
+            m = 0
+            n_drop = 0
+            for k in range(ms[M_NPEND]):
+                if access - pend_t[k] > max_delay:
+                    n_drop += 1
+                else:
+                    pend[m] = pend[k]
+                    pend_t[m] = pend_t[k]
+                    m += 1
+            if n_drop > 0:
+                ms[M_NPEND] = m
+                ms[M_QUEUE] -= n_drop
+                out[5] += n_drop
+                if ms[M_BAR_PENDING] == 0:
+                    ms[M_BAR_PENDING] = 1
+                    ms[M_BAR_RETRIES] = 0
+                    ms[M_BAR_N] = 0
+                    ms[M_BAR_NOK] = 0
+            n_q = ms[M_QUEUE] - ms[M_NPEND]
+            while n_q > 0 and access - qt[ms[M_QHEAD] % queue_cap] > max_delay:
+                ms[M_QHEAD] = (ms[M_QHEAD] + 1) % queue_cap
+                n_q -= 1
+                ms[M_QUEUE] -= 1
+                out[5] += 1
+            if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
+                ts[T_NEXT] = access - aifs
+                ms[M_BACKOFF] = 0
+                continue
         s = int((access - t_start) / sample_dt)
         if s < 0:
             s = 0
@@ -626,16 +680,19 @@ def run_link(
                         if u[pos + 1 + k] < p:
                             n_ok += 1
                         else:
-                            tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                            _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t,
+                                         next_seq, qt, ms[M_QHEAD], queue_cap)
                             n_fail += 1
                     pos += n
                 else:
                     for k in range(n):
-                        tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                        _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t, next_seq,
+                                     qt, ms[M_QHEAD], queue_cap)
                         n_fail += 1
             else:
                 for k in range(n):
-                    tmp[n_fail] = pend[k] if k < n_retx else next_seq + (k - n_retx)
+                    _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t, next_seq, qt,
+                                 ms[M_QHEAD], queue_cap)
                     n_fail += 1
             pos += 1
             # New pending list: failed retransmissions, unsent pending, failed new MPDUs (the
@@ -647,18 +704,23 @@ def run_link(
             # shift the unsent pending entries behind the failed retransmissions
             for k in range(n_unsent):
                 tmp[n_fail + k] = pend[n_retx + k]
+                tmp_t[n_fail + k] = pend_t[n_retx + k]
             m = 0
             for k in range(n_fail_retx):
                 pend[m] = tmp[k]
+                pend_t[m] = tmp_t[k]
                 m += 1
             for k in range(n_unsent):
                 pend[m] = tmp[n_fail + k]
+                pend_t[m] = tmp_t[n_fail + k]
                 m += 1
             for k in range(n_fail_retx, n_fail):
                 pend[m] = tmp[k]
+                pend_t[m] = tmp_t[k]
                 m += 1
             ms[M_NPEND] = m
             ms[M_NEXT_SEQ] = next_seq + n_new
+            ms[M_QHEAD] = (ms[M_QHEAD] + n_new) % queue_cap
             resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
             pos += 1
             hist[rate] += n
@@ -687,7 +749,7 @@ def run_link(
                         if not mi[LONG_RETRY] < _count_retries(ri, mi):
                             # Minstrel refuses further retransmission: the MPDUs are dropped.
                             ms[M_QUEUE] -= n - n_ok
-                            _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail)
+                            _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
                             ms[M_BAR_PENDING] = 0
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
                 else:
@@ -697,7 +759,7 @@ def run_link(
                         _report_data_failed(ri, mi)
                         if not mi[LONG_RETRY] < _count_retries(ri, mi):
                             ms[M_QUEUE] -= 1 - n_ok
-                            _drop_sent(pend, ms, n_fail_retx, n_unsent, n_fail)
+                            _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
         ts[T_NEXT] = end
         ms[M_BACKOFF] = int(u[pos] * (ms[M_CW] + 1))

@@ -92,6 +92,8 @@ BLOCK_ACK_WINDOW_MPDUS = 64
 FRAME_RETRY_LIMIT = 7
 #: ``WifiMacQueue::MaxSize``: 500 packets.
 MAC_QUEUE_PACKETS = 500
+#: ``WifiMacQueue::MaxDelay``: MPDUs queued longer are dropped (wifi-mac-queue.cc), s.
+MAC_QUEUE_MAX_DELAY_S = 0.5
 #: QoS Data MAC header 26 bytes + FCS 4 bytes; A-MPDU subframe delimiter 4 bytes, subframes
 #: padded to a multiple of 4 bytes (mpdu-aggregator.cc).
 MAC_HEADER_QOS_BYTES = 26

@@ -80,6 +80,9 @@ class LinkParams:
         aifsn, cw_min, cw_max: EDCA best-effort parameters.
         max_ampdu_bytes: maximum A-MPDU size, bytes (65535; 0 disables aggregation).
         queue_packets: MAC queue capacity, packets.
+        queue_max_delay_s: MPDUs queued longer than this are dropped (ns-3 WifiMacQueue
+            MaxDelay, 500 ms); a dropped retransmission is followed by a BlockAckReq that moves
+            the receiver's window. 0 disables.
         minstrel_update_interval_s: Minstrel-HT statistics interval, s.
         minstrel_ewma_level: weight of the old value in the EWMA, percent.
         minstrel_sample_columns: columns of Minstrel's sample table.
@@ -108,6 +111,7 @@ class LinkParams:
     cw_max: int = d.BE_CW_MAX
     max_ampdu_bytes: int = d.MAX_AMPDU_BYTES
     queue_packets: int = d.MAC_QUEUE_PACKETS
+    queue_max_delay_s: float = d.MAC_QUEUE_MAX_DELAY_S
     minstrel_update_interval_s: float = d.MINSTREL_UPDATE_INTERVAL_S
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
@@ -141,6 +145,9 @@ class LinkParams:
                 raise TypeError(f"{name}: expected a bool")
         if self.spatial_streams not in (1, 2) or isinstance(self.spatial_streams, bool):
             raise ValueError(f"spatial_streams: must be 1 or 2, got {self.spatial_streams}")
+        qd = _finite("queue_max_delay_s", self.queue_max_delay_s)
+        if not 0.0 <= qd <= 3600.0:
+            raise ValueError(f"queue_max_delay_s: must be within 0..3600 s, got {qd}")
         for name in ("slot_s", "sifs_s", "minstrel_update_interval_s"):
             v = _finite(name, getattr(self, name))
             if not 0.0 < v < 10.0:
@@ -204,6 +211,7 @@ class IntervalReport:
         mpdus_sent, mpdus_delivered: MPDU transmissions and successful receptions.
         exchanges: channel accesses (A-MPDU, single MPDU or BlockAckReq exchanges).
         data_ppdus: exchanges that carried data (A-MPDUs or single MPDUs).
+        dropped_by_age: MPDUs dropped by the queue's MaxDelay.
         mean_distance_m: mean of the distance samples, m.
     """
 
@@ -216,6 +224,7 @@ class IntervalReport:
     mpdus_delivered: int = 0
     exchanges: int = 0
     data_ppdus: int = 0
+    dropped_by_age: int = 0
     mean_distance_m: float = 0.0
 
     @property
@@ -408,6 +417,7 @@ class Link:
                 float(p.queue_packets),
                 float(p.cw_min),
                 float(p.cw_max),
+                p.queue_max_delay_s,
             ]
         )
         # Expected exchange time per rate at full aggregation (for the ideal manager).
@@ -421,6 +431,8 @@ class Link:
         self._ms[_core.M_CW] = p.cw_min
         self._ts = np.zeros(_core.N_TS)
         self._pend = np.zeros(_core.BA_WINDOW, dtype=np.int64)
+        self._pend_t = np.zeros(_core.BA_WINDOW)
+        self._qt = np.zeros(p.queue_packets)
         self._ms[_core.M_BACKOFF] = int(self._rng.integers(0, p.cw_min, endpoint=True))
         self._uniforms = self._rng.random(_RNG_BLOCK)
         # Minstrel-HT state.
@@ -555,7 +567,7 @@ class Link:
         )
         t0 = self._clock_s
         t1 = t0 + dist.size * dt
-        out = np.zeros(5)
+        out = np.zeros(6)
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
         while True:
             done = _core.run_link(
@@ -589,6 +601,8 @@ class Link:
                 self._ms,
                 self._ts,
                 self._pend,
+                self._pend_t,
+                self._qt,
                 self._uniforms,
                 out,
                 hist,
@@ -612,5 +626,6 @@ class Link:
             mpdus_delivered=int(out[1]),
             exchanges=int(out[3]),
             data_ppdus=int(out[4]),
+            dropped_by_age=int(out[5]),
             mean_distance_m=float(dist.sum() / dist.size),
         )
