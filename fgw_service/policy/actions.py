@@ -28,6 +28,7 @@ from enum import IntEnum, StrEnum
 
 import numpy as np
 
+from fgw_service.config import Scenario
 from fgw_service.policy.geometry import as_xy
 
 __all__ = ["Action", "MoveOutcome", "ActionShim", "ShimResult"]
@@ -98,6 +99,12 @@ class ActionShim:
         self.max_lead_m = max_lead_m
         self._cells = (int(self.width_m // self.step_m), int(self.height_m // self.step_m))
         self._cell: tuple[int, int] | None = None
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario) -> ActionShim:
+        """The shim a scenario's policy was trained with (the env and the daemon use this)."""
+        v, e = scenario.venue, scenario.episode
+        return cls(v.width_m, v.height_m, step_m=e.step_m, max_lead_m=e.max_lead_m)
 
     @property
     def setpoint_m(self) -> tuple[float, float] | None:

@@ -83,24 +83,8 @@ class PositioningEnv(gym.Env):
             raise TypeError(f"config must be a path or a Scenario, got {type(config).__name__}")
         s = self.scenario
         self.random_start = s.episode.random_start if random_start is None else bool(random_start)
-        self.shim = ActionShim(
-            s.venue.width_m,
-            s.venue.height_m,
-            step_m=s.episode.step_m,
-            max_lead_m=s.episode.max_lead_m,
-        )
-        self.builder = ObservationBuilder(
-            s.venue.width_m,
-            s.venue.height_m,
-            n_faps=len(s.faps),
-            include_throughput=s.observation.include_throughput,
-            throughput_scale_mbps=s.observation.throughput_scale_mbps,
-            setpoint_lead_m=(
-                (s.episode.max_lead_m or 2 * s.episode.step_m)
-                if s.observation.include_setpoint
-                else None
-            ),
-        )
+        self.shim = ActionShim.for_scenario(s)
+        self.builder = ObservationBuilder.for_scenario(s)
         self.action_space = spaces.Discrete(len(Action))
         self.observation_space = spaces.Box(LOW, HIGH, (self.builder.size,), dtype=np.float32)
         self.max_steps = max(1, math.ceil(s.episode.length_s / s.episode.decision_interval_s))

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fgw_service.config import Scenario
 from fgw_service.policy.geometry import as_xy
 
 __all__ = ["ObservationBuilder", "RawObservation"]
@@ -96,6 +97,24 @@ class ObservationBuilder:
             raise ValueError(f"setpoint_lead_m must be positive or None, got {setpoint_lead_m}")
         self.setpoint_lead_m = setpoint_lead_m
         self.diag_m = math.hypot(width_m, height_m)
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario) -> ObservationBuilder:
+        """The builder a scenario's policy was trained with (the env and the daemon use this)."""
+        s = scenario
+        lead = (
+            (s.episode.max_lead_m or 2 * s.episode.step_m)
+            if s.observation.include_setpoint
+            else None
+        )
+        return cls(
+            s.venue.width_m,
+            s.venue.height_m,
+            n_faps=len(s.faps),
+            include_throughput=s.observation.include_throughput,
+            throughput_scale_mbps=s.observation.throughput_scale_mbps,
+            setpoint_lead_m=lead,
+        )
 
     @property
     def size(self) -> int:
