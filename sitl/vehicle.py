@@ -200,7 +200,11 @@ class CopterVehicle:
         self.home_enu[2] = 0.0  # home is the pad on the ground below the start position
         self.sim_time_s = float(st.time_s)
         self._unix_at_zero_s = time.time() - self.sim_time_s
-        self._streams: dict[str, float] = {}  # message name -> interval, simulation seconds
+        # message name -> interval, simulation seconds. ArduPilot Copter's SRn_* defaults are 0
+        # (GCS_MAVLink_Parameters.cpp); SYS_STATUS is nevertheless sent at 1 Hz from boot so that
+        # a client that never asks for the EXT_STAT group (MAVSDK) still sees sensor health and
+        # the pre-arm and geofence bits. Clients change or stop it like any other stream.
+        self._streams: dict[str, float] = {"SYS_STATUS": 1.0}
         self._next_due: dict[str, float] = {}
         self._next_heartbeat_s = self.sim_time_s
         self._param_queue: list[int] = []
@@ -227,6 +231,7 @@ class CopterVehicle:
         self._auto_done = False
         self._upload: dict[str, Any] | None = None
         self.counters: dict[str, int] = {}
+        self._seen_types: set[str] = set()
         self.named_values: dict[str, float] = {}
 
     # ------------------------------------------------------------------ parameters
@@ -346,6 +351,12 @@ class CopterVehicle:
         if tcomp is not None and tcomp not in (0, 1) and mtype != "FILE_TRANSFER_PROTOCOL":
             self._count(f"for component {tcomp}")
             return
+        if mtype not in self._seen_types:
+            self._seen_types.add(mtype)
+            log.debug("%s: first %s from %s", self.config.name, mtype, source or "?")
+        if mtype in ("COMMAND_LONG", "COMMAND_INT"):
+            log.debug("%s: %s %d (%g, %g) from %s", self.config.name, mtype, msg.command,
+                      msg.param1, msg.param2, source or "?")
         handler = getattr(self, f"_on_{mtype.lower()}", None)
         if handler is None:
             self._count(f"ignored {mtype}")
