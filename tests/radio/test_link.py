@@ -168,3 +168,15 @@ def test_options_short_gi_and_two_streams():
                        offered_load_mbps=200.0), 20.0, seconds=6)
     assert len(two.mcs_histogram) == 16 and two.dominant_mcs in (14, 15)
     assert two.throughput_mbps > 100.0
+
+
+def test_queue_lifetime_drops_only_on_slow_links():
+    # MCS 0 carries ~500 packets/s: the full 500-packet queue makes packets wait ~1 s > 0.5 s.
+    slow = _settle(Link(LinkParams(), "constant", constant_mcs=0, seed=1), 20.0)
+    assert slow.dropped_by_age > 0
+    fast = _settle(Link(LinkParams(), "constant", constant_mcs=7, seed=1), 20.0)
+    assert fast.dropped_by_age == 0
+    off = _settle(Link(LinkParams(queue_max_delay_s=0.0), "constant", constant_mcs=0, seed=1),
+                  20.0)
+    assert off.dropped_by_age == 0
+    assert off.throughput_mbps == pytest.approx(slow.throughput_mbps, rel=0.05)
