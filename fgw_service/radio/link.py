@@ -157,7 +157,7 @@ class LinkParams:
             ("cw_min", 1, 32767),
             ("cw_max", 1, 32767),
             ("max_ampdu_bytes", 0, 1048575),
-            ("queue_packets", 1, 10**7),
+            ("queue_packets", 1, 1_000_000),
             ("minstrel_ewma_level", 0, 100),
             ("minstrel_sample_columns", 1, 64),
         ):
