@@ -304,10 +304,13 @@ class SitlServer:
                          ep.vehicle.config.name, addr[0], addr[1], PEER_TIMEOUT_S)
                 del ep.peers[addr]
             dests = list(ep.peers) + [a for a in self.outs if a not in ep.peers]
+            if not dests:
+                continue
+            datagrams = _pack_datagrams(packets)
             for addr in dests:
-                for pkt in packets:
+                for datagram in datagrams:
                     try:
-                        ep.sock.sendto(pkt, addr)
+                        ep.sock.sendto(datagram, addr)
                     except OSError as exc:
                         ep.send_errors += 1
                         ep.drops[f"send to {addr[0]}:{addr[1]} failed ({exc.errno})"] += 1
@@ -328,6 +331,24 @@ class SitlServer:
                                     Counter(ep.vehicle.counters).most_common(20))
                 log.info("%s: ignored: %s", ep.vehicle.config.name, summary)
                 ep.vehicle.counters.clear()
+
+
+#: Whole MAVLink packets are packed into datagrams of at most this many bytes (ArduPilot's UDP
+#: links also carry several packets a datagram); a packet never spans two datagrams.
+DATAGRAM_BYTES = 1200
+
+
+def _pack_datagrams(packets: list[bytes]) -> list[bytes]:
+    out: list[bytes] = []
+    current = bytearray()
+    for pkt in packets:
+        if current and len(current) + len(pkt) > DATAGRAM_BYTES:
+            out.append(bytes(current))
+            current = bytearray()
+        current += pkt
+    if current:
+        out.append(bytes(current))
+    return out
 
 
 def _short(reason: str) -> str:
