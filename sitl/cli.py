@@ -67,6 +67,20 @@ def _signing(key_file: str | None, key_env: str | None) -> Any:
     return None
 
 
+def _config_signing(scenario: Any, config_path: Path) -> tuple[str | None, str | None]:
+    """The signing key's file or variable named in the config's ``service`` block, if any.
+
+    The SITL and the daemon read the same block, so one config signs both ends; a relative
+    key file is relative to the config file's directory.
+    """
+    service = getattr(scenario, "service", None)
+    key_file = getattr(service, "signing_key_file", None)
+    key_env = getattr(service, "signing_key_env", None)
+    if key_file and not Path(key_file).is_absolute():
+        key_file = str(config_path.resolve().parent / key_file)
+    return key_file, key_env
+
+
 def build_server(
     scenario: Any,
     speedup: float = 1.0,
@@ -150,13 +164,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.duration is not None and not args.duration > 0:
             raise ValueError(f"--duration: must be positive, got {args.duration}")
         outs = [parse_out(o) for o in args.out]
-        signing = _signing(args.signing_key_file, args.signing_key_env)
         from fgw_service.config import ConfigError, load_scenario
 
         try:
             scenario = load_scenario(args.config)
         except ConfigError as exc:
             raise ValueError(str(exc).splitlines()[0]) from None
+        key_file, key_env = args.signing_key_file, args.signing_key_env
+        if not key_file and not key_env:
+            key_file, key_env = _config_signing(scenario, Path(args.config))
+        signing = _signing(key_file, key_env)
     except (_UsageError, ValueError) as exc:
         print(f"fgw-sitl: error: {exc}", file=sys.stderr)
         return 2

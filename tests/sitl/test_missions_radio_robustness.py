@@ -363,3 +363,40 @@ def test_airborne_start_and_fap_schedule_as_mission():
         assert m is not None and abs(m.x - 1000) < 15 and abs(m.y - 1000) < 15
     finally:
         running.stop()
+
+
+def test_signing_key_named_in_the_config(tmp_path):
+    from fgw_service.config import ServiceSettings  # noqa: F401  (the daemon's settings block)
+
+    if "signing_key_env" not in ServiceSettings.model_fields:
+        pytest.skip("the config has no signing settings")
+    import yaml
+
+    data = yaml.safe_load(ASYMMETRIC.read_text())
+    data["service"] = {"signing_key_file": "key.txt"}
+    cfg = tmp_path / "signed.yaml"
+    cfg.write_text(yaml.safe_dump(data))
+    (tmp_path / "key.txt").write_text("fgwdemo\n")
+    port = free_base_port()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sitl.cli", str(cfg), "--speedup", "20", "--base-port", str(port)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT,
+    )
+    try:
+        lines = [proc.stdout.readline() for _ in range(3)]
+        assert "signing on" in lines[2]
+        from sitl.codec import signing_key_from_text
+
+        unsigned = Client(port)
+        unsigned.command(176, 1, GUIDED)
+        assert unsigned.ack(176, timeout=1.0) is None
+        signed = Client(port, source_system=253, signing_key=signing_key_from_text("fgwdemo"))
+        assert signed.command_ack(176, 1, GUIDED).result == 0
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=10)
+        assert proc.returncode == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=5)
