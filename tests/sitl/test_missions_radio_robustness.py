@@ -366,9 +366,10 @@ def test_airborne_start_and_fap_schedule_as_mission():
 
 
 def test_signing_key_named_in_the_config(tmp_path):
-    from fgw_service.config import ServiceSettings  # noqa: F401  (the daemon's settings block)
+    import fgw_service.config as config
 
-    if "signing_key_env" not in ServiceSettings.model_fields:
+    service = getattr(config, "ServiceSettings", None)  # the daemon's settings block
+    if service is None or "signing_key_file" not in service.model_fields:
         pytest.skip("the config has no signing settings")
     import yaml
 
