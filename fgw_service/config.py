@@ -298,6 +298,66 @@ class TrainingSettings(_Strict):
     dqn: DQNSettings = DQNSettings()
 
 
+class IfaceLinkSettings(_Strict):
+    """Where the ``iface`` metrics source reads one link: a Wi-Fi interface and its counter."""
+
+    interface: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.:-]+$")]
+    # rx: bytes the FGW received on it (the Backhaul -> FGW link); tx: bytes it sent (to a FAP)
+    counter: Literal["rx", "tx"] = "rx"
+
+
+class ServiceSettings(_Strict):
+    """How ``fgw-service run`` meets the vehicles (the daemon, docs/service.md).
+
+    Limits that mirror an ArduPilot parameter name it; the others are this project's choices.
+    """
+
+    # MAVLink endpoints, FGW first then each FAP in the config's order; empty: the SITL's
+    # numbering (udpout:127.0.0.1:5760 + 10 i, ArduPilot SITL's ports)
+    endpoints: list[Annotated[str, Field(min_length=1)]] = Field(default_factory=list)
+    metrics: Literal["sitl", "model", "iface"] = "sitl"
+    # auto: GUIDED, arm and take off; operator: wait until a pilot has done so
+    takeoff: Literal["auto", "operator"] = "auto"
+    # null: the venue's flight altitude
+    takeoff_altitude_m: PositiveFloat | None = None
+    # the geofence: the venue plus this margin on every side (ArduPilot FENCE_MARGIN is 2 m)
+    geofence_margin_m: NonNegativeFloat = 2.0
+    min_altitude_m: NonNegativeFloat = 5.0
+    # ArduPilot FENCE_ALT_MAX default 100 m
+    max_altitude_m: PositiveFloat = 100.0
+    # wall seconds without a heartbeat / position before a vehicle counts as lost (MAVSDK drops
+    # a vehicle after 3 s without heartbeat)
+    heartbeat_timeout_s: PositiveFloat = 3.0
+    position_timeout_s: PositiveFloat = 3.0
+    connect_timeout_s: PositiveFloat = 60.0
+    reconnect_backoff_s: PositiveFloat = 0.5
+    reconnect_backoff_max_s: PositiveFloat = 8.0
+    # position stream rate requested from every vehicle (MAV_CMD_SET_MESSAGE_INTERVAL)
+    position_rate_hz: float = Field(10.0, gt=0, le=100)
+    # MAVLink 2 signing key (64 hex digits or a passphrase), from a file or an env variable
+    signing_key_file: str | None = None
+    signing_key_env: str | None = None
+    # the ``model`` source's link seed
+    seed: Annotated[int, Field(ge=0)] = 0
+    # the ``iface`` source: one entry per link in the scenario's order, and the trees it reads
+    iface_links: list[IfaceLinkSettings] = Field(default_factory=list)
+    sysfs_root: str = "/sys"
+    procfs_root: str = "/proc"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ServiceSettings:
+        if self.min_altitude_m >= self.max_altitude_m:
+            raise ValueError(
+                f"min_altitude_m ({self.min_altitude_m}) must be below max_altitude_m "
+                f"({self.max_altitude_m})"
+            )
+        if self.reconnect_backoff_max_s < self.reconnect_backoff_s:
+            raise ValueError("reconnect_backoff_max_s must be at least reconnect_backoff_s")
+        if self.signing_key_file and self.signing_key_env:
+            raise ValueError("signing_key_file and signing_key_env: give one, not both")
+        return self
+
+
 class Scenario(_Strict):
     """A complete scenario: venue, nodes, links and the settings of every room."""
 
@@ -314,6 +374,7 @@ class Scenario(_Strict):
     reward: RewardSettings = RewardSettings()
     training: TrainingSettings = TrainingSettings()
     sweep: SweepSettings | None = None
+    service: ServiceSettings = ServiceSettings()
 
     @model_validator(mode="before")
     @classmethod

@@ -1,0 +1,649 @@
+"""The daemon: flies the FGW with the trained policy over MAVLink, safely.
+
+One thread, one loop. Every pass reads whatever every vehicle sent (non-blocking), sends our
+1 Hz heartbeat, checks each vehicle's liveness, and advances a small state machine:
+
+``CONNECTING``
+    until every vehicle has sent a heartbeat, its home (HOME_POSITION, which places its local
+    frame in the venue) and a position. Streams are requested as soon as a heartbeat arrives.
+``STARTING``
+    ``service.takeoff: auto``: GUIDED, arm, NAV_TAKEOFF to the flight altitude, each command
+    repeated every second until the vehicle reports the result; ``operator``: wait, and say so,
+    until a pilot has the FGW armed, in GUIDED and airborne.
+``FLYING``
+    a decision every ``episode.decision_interval_s`` of the **FGW's clock** (``time_boot_ms``),
+    aligned to whole intervals so that the SITL's once-a-second radio reports match the env's
+    intervals: the env's observation builder, the policy on the CPU, the env's action shim, the
+    safety checks, SET_POSITION_TARGET_LOCAL_NED (type_mask 3576), one record line.
+``PILOT``
+    the FGW left GUIDED or was disarmed: a pilot (or the autopilot's failsafe) has it. No
+    setpoint is sent; the daemon says so and waits for GUIDED and armed again.
+``HOLD``
+    a vehicle is lost (no heartbeat or position for ``service.heartbeat_timeout_s`` /
+    ``position_timeout_s`` wall seconds): the FGW is told to hold where it is (if it can be
+    told), the lost connections are reopened with exponential backoff, and decisions resume
+    once every vehicle is back.
+
+SIGINT/SIGTERM (:meth:`Service.request_stop`): hold, record, exit cleanly.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from fgw_service.config import Scenario
+from fgw_service.flight.frames import GeoFrame
+from fgw_service.policy.actions import Action, ActionShim
+from fgw_service.policy.observation import ObservationBuilder
+from fgw_service.policy.oracle import balanced_throughputs
+from fgw_service.policy.rewards import balance_reward
+from fgw_service.radio import relay_throughput
+from fgw_service.service.mavlink import GUIDED, VehicleLink
+from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
+from fgw_service.service.record import FlightRecord
+from fgw_service.service.safety import Geofence, check_setpoint
+
+__all__ = ["Phase", "Service", "Policy"]
+
+log = logging.getLogger("fgw_service.service")
+
+#: How long (wall s) a decision may wait for the interval's link metrics before going ahead.
+METRICS_GRACE_S = 0.3
+#: Commands of the start-up sequence are repeated this often (wall s) until they take effect.
+COMMAND_RETRY_S = 1.0
+#: The FGW counts as airborne at this fraction of the take-off altitude.
+AIRBORNE_FRACTION = 0.9
+
+
+class Phase(StrEnum):
+    """The daemon's state."""
+
+    CONNECTING = "connecting"
+    STARTING = "starting"
+    WAITING_OPERATOR = "waiting for operator"
+    FLYING = "flying"
+    PILOT = "pilot has control"
+    HOLD = "holding"
+    STOPPED = "stopped"
+
+
+class Policy:
+    """What the daemon needs of a policy: SB3's ``predict(obs, deterministic=True)``."""
+
+    def predict(self, observation: np.ndarray, deterministic: bool = True) -> tuple[Any, Any]:
+        """The action for one observation."""
+        raise NotImplementedError
+
+
+class _Liveness:
+    """One vehicle's connection bookkeeping (wall clock)."""
+
+    def __init__(self) -> None:
+        self.alive = False
+        self.ever_alive = False
+        self.streams_requested_at: float | None = None
+        self.home_requested_at = -math.inf
+        self.lost_at: float | None = None
+        self.next_attempt_at = 0.0
+        self.backoff_s = 0.0
+        self.seen_seq = 0
+
+
+class Service:
+    """The positioning daemon for one scenario.
+
+    Args:
+        scenario: the validated scenario (its ``service`` block holds the daemon's settings).
+        policy: a loaded policy (``predict(obs, deterministic=True)``).
+        links: one :class:`VehicleLink` per UAV, the FGW first, then the FAPs in order.
+        record: the flight record to write.
+        metrics: ``sitl``, ``model`` or ``iface`` (default: ``service.metrics``).
+        view: called with every decision line and every event (the live view), or None.
+        clock: wall clock (monotonic seconds).
+        sleep: how the loop idles between passes.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        policy: Any,
+        links: Sequence[VehicleLink],
+        record: FlightRecord,
+        metrics: str | None = None,
+        view: Any = None,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        s = scenario
+        if len(links) != 1 + len(s.faps):
+            raise ValueError(f"links: need {1 + len(s.faps)} vehicle links, got {len(links)}")
+        self.scenario = s
+        self.cfg = s.service
+        self.policy = policy
+        self.links = list(links)
+        self.names = [s.fgw.name, *[f.name for f in s.faps]]
+        self.record = record
+        self.view = view
+        self._clock = clock
+        self._sleep = sleep
+        self.geo = GeoFrame.from_home(s.venue.home)
+        self.builder = ObservationBuilder.for_scenario(s)
+        self.shim = ActionShim.for_scenario(s)
+        self.fence = Geofence.for_scenario(s)
+        self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
+        kind = metrics or self.cfg.metrics
+        self.metrics: MetricsSource = make_metrics(
+            kind, s, lambda: [link.state for link in self.links], clock=clock
+        )
+        self.interval_s = s.episode.decision_interval_s
+        self.backhaul_m = np.asarray(s.position3_m(s.backhaul), dtype=float)
+        self.phase = Phase.CONNECTING
+        self._live = [_Liveness() for _ in self.links]
+        self._stop_reason: str | None = None
+        self._next_decision_s: float | None = None
+        self._due_since: float | None = None
+        self._last_command_at: dict[str, float] = {}
+        self._last_tput: list[float] = [0.0] * len(s.links)
+        self._phase_before_hold: Phase | None = None
+        self._hold_sent = False
+        self.decisions = 0
+        self.refusals = 0
+        self.inference_ms: list[float] = []
+        self._started_wall = clock()
+        self._waiting_said = False
+
+    # --- control --------------------------------------------------------------------------------
+    def request_stop(self, reason: str = "stop requested") -> None:
+        """Ask the loop to hold the FGW and exit (safe to call from a signal handler)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+
+    def _event(self, event: str, detail: str = "", level: int = logging.INFO) -> None:
+        t = self.links[0].state.time_boot_s
+        log.log(level, "%s: %s", event, detail)
+        self.record.event(event, detail, t_s=t, phase=self.phase.value)
+        if self.view is not None:
+            self.view.event(event, detail)
+
+    def _set_phase(self, phase: Phase) -> None:
+        if phase is not self.phase:
+            log.info("phase %s -> %s", self.phase.value, phase.value)
+            self.phase = phase
+            self._waiting_said = False
+
+    # --- the loop -----------------------------------------------------------------------------
+    def run(self, duration_s: float | None = None) -> str:
+        """Fly until stopped, or until ``duration_s`` of FGW-clock time has been flown under the
+        policy (decisions x interval). Returns why it ended."""
+        if duration_s is not None and not (duration_s > 0 and math.isfinite(duration_s)):
+            raise ValueError(f"duration_s must be positive, got {duration_s!r}")
+        max_decisions = (
+            None if duration_s is None else math.ceil(duration_s / self.interval_s - 1e-9)
+        )
+        self._warm_up_policy()
+        self.record.write(
+            "start",
+            durable=True,
+            scenario=self.scenario.name,
+            vehicles=self.names,
+            endpoints=[link.url for link in self.links],
+            metrics=self.metrics.name,
+            interval_s=self.interval_s,
+            altitude_m=self.altitude_m,
+            service=self.scenario.service.model_dump(mode="json"),
+            venue=[self.scenario.venue.width_m, self.scenario.venue.height_m],
+            backhaul_m=self.backhaul_m.tolist(),
+            links=[[link.source, link.sink] for link in self.scenario.links],
+            balanced_nodes=None,
+        )
+        for link in self.links:
+            self._open(link)
+        deadline = self._clock() + self.cfg.connect_timeout_s
+        reason = "stopped"
+        try:
+            while True:
+                if self._stop_reason is not None:
+                    reason = self._stop_reason
+                    break
+                busy = self._pump()
+                if self.phase is Phase.CONNECTING:
+                    if all(lv.alive for lv in self._live):
+                        self._event(
+                            "connected",
+                            ", ".join(
+                                f"{n} sysid {ln.state.sysid} in {ln.state.mode_name}"
+                                for n, ln in zip(self.names, self.links, strict=True)
+                            ),
+                        )
+                        self._set_phase(Phase.STARTING)
+                    elif self._clock() > deadline:
+                        missing = [
+                            n for n, lv in zip(self.names, self._live, strict=True) if not lv.alive
+                        ]
+                        reason = (
+                            f"no heartbeat, home and position from {', '.join(missing)} "
+                            f"within {self.cfg.connect_timeout_s:g} s"
+                        )
+                        self._event("connect_failed", reason, logging.ERROR)
+                        break
+                elif self.phase in (Phase.STARTING, Phase.WAITING_OPERATOR):
+                    self._starting()
+                elif self.phase is Phase.FLYING:
+                    if not self._authority_ok():
+                        pass
+                    elif self._decide_if_due():
+                        busy = True
+                        if max_decisions is not None and self.decisions >= max_decisions:
+                            reason = f"flew {self.decisions} decisions ({duration_s:g} s)"
+                            break
+                elif self.phase is Phase.PILOT:
+                    if self.links[0].state.guided_and_armed:
+                        self._resume("the FGW is armed and in GUIDED again")
+                if not busy:
+                    self._sleep(0.002)
+        except KeyboardInterrupt:
+            reason = "interrupted"
+        finally:
+            self._shutdown(reason)
+        return reason
+
+    def _warm_up_policy(self) -> None:
+        """One throw-away inference so the first real one is not torch's slow first call."""
+        obs = np.zeros(self.builder.size, dtype=np.float32)
+        self.policy.predict(obs, deterministic=True)
+
+    # --- connections ---------------------------------------------------------------------------
+    def _open(self, link: VehicleLink) -> None:
+        try:
+            link.open()
+        except OSError as exc:
+            log.warning("%s: cannot open %s: %s", link.name, link.url, exc)
+
+    def _pump(self) -> bool:
+        """Read every vehicle, keep the connections alive; returns whether anything arrived."""
+        now = self._clock()
+        got = 0
+        for i, (link, lv) in enumerate(zip(self.links, self._live, strict=True)):
+            if not link.is_open:
+                if lv.lost_at is not None and now >= lv.next_attempt_at:
+                    self._reopen(i)
+                continue
+            got += link.poll()
+            link.send_heartbeat_if_due()
+            self._connection(i, now)
+        self._feed_positions()
+        return got > 0
+
+    def _connection(self, i: int, now: float) -> None:
+        link, lv, s = self.links[i], self._live[i], self.links[i].state
+        cfg = self.cfg
+        if s.last_heartbeat_wall_s is not None and lv.streams_requested_at is None:
+            link.request_streams(cfg.position_rate_hz)
+            lv.streams_requested_at = now
+            lv.home_requested_at = now
+        if s.last_heartbeat_wall_s is not None and s.origin_offset_m is None:
+            if now - lv.home_requested_at > COMMAND_RETRY_S:
+                link.request_home()
+                lv.home_requested_at = now
+        if (
+            lv.streams_requested_at is not None
+            and s.position_seq == 0
+            and now - lv.streams_requested_at > 2 * COMMAND_RETRY_S
+        ):
+            link.request_streams(cfg.position_rate_hz)  # the first request may have been lost
+            lv.streams_requested_at = now
+        hb_ok = (
+            s.last_heartbeat_wall_s is not None
+            and now - s.last_heartbeat_wall_s <= cfg.heartbeat_timeout_s
+        )
+        pos_ok = (
+            s.last_position_wall_s is not None
+            and now - s.last_position_wall_s <= cfg.position_timeout_s
+        )
+        if not lv.alive and hb_ok and pos_ok:
+            lv.alive = True
+            lv.backoff_s = 0.0
+            if lv.ever_alive:
+                self._event(
+                    "reconnected",
+                    f"{link.name}: heartbeat and position again "
+                    f"({s.mode_name}, {'armed' if s.armed else 'disarmed'})",
+                )
+            lv.ever_alive = True
+            lv.lost_at = None
+            self._maybe_leave_hold()
+            return
+        opened = link.opened_at_s if link.opened_at_s is not None else now
+        if lv.alive and not (hb_ok and pos_ok):
+            lv.alive = False
+            lv.lost_at = now
+            what = "heartbeat" if not hb_ok else "position"
+            limit = cfg.heartbeat_timeout_s if not hb_ok else cfg.position_timeout_s
+            self._event(
+                "vehicle_lost",
+                f"{link.name}: no {what} for {limit:g} s; holding and reconnecting",
+                logging.WARNING,
+            )
+            self._enter_hold()
+            self._schedule_reconnect(i, now)
+        elif (
+            not lv.alive
+            and lv.ever_alive
+            and now - opened > max(cfg.heartbeat_timeout_s, lv.backoff_s)
+        ):
+            # still nothing since the last reopen: try again, backing off
+            self._schedule_reconnect(i, now)
+
+    def _schedule_reconnect(self, i: int, now: float) -> None:
+        lv = self._live[i]
+        lv.backoff_s = min(
+            self.cfg.reconnect_backoff_max_s, max(self.cfg.reconnect_backoff_s, 2 * lv.backoff_s)
+        )
+        lv.next_attempt_at = now + lv.backoff_s
+        lv.streams_requested_at = None
+        if lv.lost_at is None:
+            lv.lost_at = now
+        self.links[i].close()
+        log.info("%s: reconnecting in %.1f s", self.links[i].name, lv.backoff_s)
+
+    def _reopen(self, i: int) -> None:
+        link = self.links[i]
+        log.info("%s: reopening %s", link.name, link.url)
+        self._open(link)
+        self._live[i].seen_seq = 0
+
+    def _feed_positions(self) -> None:
+        """Hand every fresh FGW position (with the others' newest) to the metrics source."""
+        fgw = self.links[0].state
+        lv = self._live[0]
+        if fgw.position_seq == lv.seen_seq or fgw.position_m is None or fgw.time_boot_s is None:
+            return
+        lv.seen_seq = fgw.position_seq
+        positions = self._positions()
+        if positions is not None:
+            self.metrics.observe(fgw.time_boot_s, positions)
+
+    def _positions(self) -> dict[str, np.ndarray] | None:
+        out = {self.scenario.backhaul.name: self.backhaul_m}
+        for name, link in zip(self.names, self.links, strict=True):
+            if link.state.position_m is None:
+                return None
+            out[name] = link.state.position_m
+        return out
+
+    # --- hold -----------------------------------------------------------------------------------
+    def _enter_hold(self) -> None:
+        if self.phase is Phase.HOLD or self.phase is Phase.CONNECTING:
+            return
+        self._phase_before_hold = self.phase
+        self._set_phase(Phase.HOLD)
+        self._hold_sent = self._send_hold("a vehicle is lost")
+
+    def _send_hold(self, why: str) -> bool:
+        """Tell the FGW to stay where it is (if it is ours to command); True when sent."""
+        link, s = self.links[0], self.links[0].state
+        if not self._live[0].alive or s.position_m is None or not s.guided_and_armed:
+            return False
+        here = np.array([s.position_m[0], s.position_m[1], self.altitude_m])
+        verdict = check_setpoint(self.fence, s, here)
+        if not verdict.ok:
+            self._refused(here, verdict.reason)
+            return False
+        link.send_position_target(here, s.time_boot_s or 0.0)
+        self._event("hold", f"FGW told to hold at ({here[0]:.1f}, {here[1]:.1f}) m: {why}")
+        return True
+
+    def _maybe_leave_hold(self) -> None:
+        if self.phase is not Phase.HOLD or not all(lv.alive for lv in self._live):
+            return
+        before = self._phase_before_hold or Phase.FLYING
+        if before in (Phase.STARTING, Phase.WAITING_OPERATOR):
+            self._set_phase(before)
+        elif self.links[0].state.guided_and_armed:
+            self._resume("every vehicle is back")
+        elif self.cfg.takeoff == "auto" and self._landed_and_disarmed():
+            self._event(
+                "restart", "every vehicle is back; the FGW is landed and disarmed: starting again"
+            )
+            self._set_phase(Phase.STARTING)
+        else:
+            self._set_phase(Phase.PILOT)
+            s = self.links[0].state
+            self._event(
+                "pilot_takeover",
+                f"every vehicle is back, but the FGW is in "
+                f"{s.mode_name} ({'armed' if s.armed else 'disarmed'}): waiting for "
+                "GUIDED and armed",
+                logging.WARNING,
+            )
+
+    def _resume(self, why: str) -> None:
+        s = self.links[0].state
+        self.shim.reset(s.position_m[:2])
+        self._next_decision_s = None
+        self._due_since = None
+        self._set_phase(Phase.FLYING)
+        self._event(
+            "resumed",
+            f"{why}: decisions resume from ({s.position_m[0]:.1f}, {s.position_m[1]:.1f}) m",
+        )
+
+    # --- start-up -------------------------------------------------------------------------------
+    def _landed_and_disarmed(self) -> bool:
+        s = self.links[0].state
+        return not s.armed and (
+            s.landed is True or (s.position_m is not None and s.position_m[2] < 1.0)
+        )
+
+    def _airborne(self) -> bool:
+        s = self.links[0].state
+        if s.position_m is None:
+            return False
+        z = float(s.position_m[2])
+        return z >= AIRBORNE_FRACTION * self.altitude_m or (
+            s.landed is False and z >= self.cfg.min_altitude_m
+        )
+
+    def _retry(self, key: str) -> bool:
+        now = self._clock()
+        if now - self._last_command_at.get(key, -math.inf) < COMMAND_RETRY_S:
+            return False
+        self._last_command_at[key] = now
+        return True
+
+    def _starting(self) -> None:
+        link, s = self.links[0], self.links[0].state
+        if s.guided_and_armed and self._airborne():
+            self._event(
+                "airborne",
+                f"FGW at ({s.position_m[0]:.1f}, {s.position_m[1]:.1f}, "
+                f"{s.position_m[2]:.1f}) m, GUIDED and armed: the policy takes over",
+            )
+            self._resume("start")
+            return
+        if self.cfg.takeoff == "operator":
+            self._set_phase(Phase.WAITING_OPERATOR)
+            if not self._waiting_said:
+                self._waiting_said = True
+                self._event(
+                    "waiting_operator",
+                    f"waiting for a pilot to arm the FGW, switch it "
+                    f"to GUIDED and take off to {self.altitude_m:g} m "
+                    f"(now {s.mode_name}, {'armed' if s.armed else 'disarmed'})",
+                )
+            return
+        if s.mode != GUIDED:
+            if self._retry("mode"):
+                self._event("command", f"FGW: set mode GUIDED (from {s.mode_name})")
+                link.set_mode(GUIDED)
+        elif not s.armed:
+            if self._retry("arm"):
+                self._event("command", "FGW: arm")
+                link.arm()
+        elif not self._airborne():
+            if (
+                s.landed is not False
+                and s.position_m is not None
+                and s.position_m[2] < 1.0
+                and self._retry("takeoff")
+            ):
+                self._event("takeoff", f"FGW: take off to {self.altitude_m:g} m")
+                link.takeoff(self.altitude_m)
+
+    # --- decisions ----------------------------------------------------------------------------
+    def _authority_ok(self) -> bool:
+        s = self.links[0].state
+        if s.guided_and_armed:
+            return True
+        self._set_phase(Phase.PILOT)
+        self._event(
+            "pilot_takeover",
+            f"FGW now in {s.mode_name}, "
+            f"{'armed' if s.armed else 'disarmed'}: a pilot has it; no setpoints until "
+            "it is GUIDED and armed again",
+            logging.WARNING,
+        )
+        return False
+
+    def _decide_if_due(self) -> bool:
+        fgw = self.links[0].state
+        t = fgw.time_boot_s
+        if t is None:
+            return False
+        if self._next_decision_s is None or t < self._next_decision_s - 10 * self.interval_s:
+            # first decision (or the vehicle clock restarted): the next whole interval
+            self._next_decision_s = math.floor(t / self.interval_s + 1e-9) * self.interval_s
+            if self._next_decision_s < t - 1e-9:
+                self._next_decision_s += self.interval_s
+        due = self._next_decision_s
+        if t < due - 1e-9:
+            return False
+        now = self._clock()
+        if self._due_since is None:
+            self._due_since = now
+        if not self.metrics.ready(due) and now - self._due_since < METRICS_GRACE_S:
+            return False
+        late = now - self._due_since >= METRICS_GRACE_S
+        self._due_since = None
+        self._decide(due, stale=late)
+        self._next_decision_s = due + self.interval_s
+        if t >= self._next_decision_s + self.interval_s:  # fell behind: skip ahead, say so
+            skipped = math.floor((t - self._next_decision_s) / self.interval_s)
+            self._next_decision_s += skipped * self.interval_s
+            log.warning("fell %d decisions behind the vehicle clock: skipped", skipped)
+        return True
+
+    def _decide(self, t_s: float, stale: bool) -> None:
+        s = self.scenario
+        positions = self._positions()
+        assert positions is not None  # every vehicle is alive in FLYING
+        metrics = self.metrics.measure(t_s, self.interval_s)
+        tput, snr = self._throughputs(metrics)
+        fgw = positions[s.fgw.name]
+        obs, raw = self.builder.build(
+            fgw[:2],
+            self.backhaul_m[:2],
+            [positions[f.name][:2] for f in s.faps],
+            tput if s.observation.include_throughput else None,
+            self.shim.setpoint_m,
+        )
+        t0 = time.perf_counter()
+        action, _ = self.policy.predict(obs, deterministic=True)
+        inference_ms = (time.perf_counter() - t0) * 1e3
+        self.inference_ms.append(inference_ms)
+        action = int(np.asarray(action).reshape(-1)[0])
+        move = self.shim.apply(action, fgw[:2])
+        setpoint = np.array([move.setpoint_m[0], move.setpoint_m[1], self.altitude_m])
+        state = self.links[0].state
+        verdict = check_setpoint(self.fence, state, setpoint)
+        if verdict.ok:
+            self.links[0].send_position_target(setpoint, state.time_boot_s or t_s)
+        else:
+            self._refused(setpoint, verdict.reason)
+        fap_tput = self._fap_throughputs(tput)
+        balanced = balanced_throughputs(s, tput, fap_tput)
+        reward = self._reward(snr, fap_tput)
+        self.decisions += 1
+        line = self.record.write(
+            "decision",
+            t_s=round(t_s, 3),
+            step=self.decisions,
+            positions_m={k: [round(float(c), 3) for c in v] for k, v in positions.items()},
+            setpoint_m=setpoint.tolist(),
+            action=Action(action).name,
+            move=move.outcome.value,
+            sent=verdict.ok,
+            link_throughputs_mbps=tput,
+            receiver_snrs_db=snr,
+            fap_throughputs_mbps=fap_tput,
+            balanced_mbps=balanced,
+            reward=reward,
+            metrics_stale=stale or any(m.throughput_mbps is None for m in metrics),
+            inference_ms=round(inference_ms, 3),
+            observation=[round(float(v), 5) for v in obs],
+            distances_m=list(raw.distances_m),
+        )
+        if self.view is not None:
+            self.view.decision(line, self.names)
+
+    def _refused(self, setpoint: np.ndarray, reason: str) -> None:
+        self.refusals += 1
+        self._event(
+            "refused",
+            f"setpoint ({setpoint[0]:.1f}, {setpoint[1]:.1f}, "
+            f"{setpoint[2]:.1f}) m not sent: {reason}",
+            logging.WARNING,
+        )
+
+    def _throughputs(self, metrics: list[LinkMetrics]) -> tuple[list[float], list[float | None]]:
+        """Throughputs (the last known value where the source has none now) and SNRs."""
+        tput = []
+        for i, m in enumerate(metrics):
+            if m.throughput_mbps is not None and math.isfinite(m.throughput_mbps):
+                self._last_tput[i] = max(0.0, float(m.throughput_mbps))
+            tput.append(self._last_tput[i])
+        snr = [m.snr_db for m in metrics]
+        return tput, snr
+
+    def _fap_throughputs(self, tput: list[float]) -> list[float]:
+        s = self.scenario
+        if s.traffic.mode == "relayed":
+            offered = [link.offered_load_mbps for link in s.links[1:]]
+            return [float(v) for v in relay_throughput(tput[0], tput[1:], offered).flow_mbps]
+        return list(tput[1:])
+
+    def _reward(self, snr: list[float | None], fap_tput: list[float]) -> float | None:
+        r = self.scenario.reward
+        if r.kind == "snr_balance":
+            if any(v is None for v in snr):
+                return None
+            return float(balance_reward([float(v) for v in snr], r.imbalance_weight))
+        return float(balance_reward(fap_tput, r.imbalance_weight))
+
+    # --- the end --------------------------------------------------------------------------------
+    def _shutdown(self, reason: str) -> None:
+        try:
+            if self.phase in (Phase.FLYING, Phase.HOLD):
+                self._send_hold(f"stopping ({reason})")
+            self._set_phase(Phase.STOPPED)
+            ms = self.inference_ms
+            self._event("stop", reason)
+            self.record.write(
+                "end",
+                durable=True,
+                reason=reason,
+                decisions=self.decisions,
+                refusals=self.refusals,
+                inference_ms_max=max(ms) if ms else None,
+                inference_ms_median=float(np.median(ms)) if ms else None,
+            )
+        finally:
+            for link in self.links:
+                link.close()

@@ -1,0 +1,381 @@
+"""A small typed adapter over pymavlink: one :class:`VehicleLink` per autopilot.
+
+Nothing else in the service touches ``mavutil``: its module-level dialect choice (MAVLink 2 must
+be selected through ``MAVLINK20`` before the first import), its connection classes and its
+message objects stay in this file. The rest of the daemon sees :class:`VehicleState`, plain
+floats in SI units and the venue frame, and a handful of typed commands.
+
+Frames: positions arrive as LOCAL_POSITION_NED about the autopilot's local origin. The origin's
+place in the venue comes from HOME_POSITION, which carries home both geodetically and in the
+local frame: ``venue_enu = ned_to_enu(local) + offset`` with ``offset = enu(home_geodetic) -
+ned_to_enu(home_local)``. Setpoints go back the same way (:mod:`fgw_service.flight.frames` does
+every conversion).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import math
+import os
+import re
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+# pymavlink picks its dialect at first import: MAVLink 2 (signing, extension fields) must be
+# chosen before that.
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil  # noqa: E402
+
+from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu  # noqa: E402
+
+__all__ = [
+    "COPTER_MODES",
+    "GUIDED",
+    "POSITION_ONLY_TYPE_MASK",
+    "VehicleLink",
+    "VehicleState",
+    "parse_endpoint",
+    "signing_key_from_text",
+]
+
+log = logging.getLogger("fgw_service.service.mavlink")
+
+#: ArduPilot Copter's flight mode numbers (ArduCopter/mode.h, enum class Number).
+COPTER_MODES = {
+    0: "STABILIZE",
+    1: "ACRO",
+    2: "ALT_HOLD",
+    3: "AUTO",
+    4: "GUIDED",
+    5: "LOITER",
+    6: "RTL",
+    7: "CIRCLE",
+    9: "LAND",
+    16: "POSHOLD",
+    17: "BRAKE",
+}
+GUIDED = 4
+#: SET_POSITION_TARGET_LOCAL_NED.type_mask with only x, y, z used: velocity (bits 3-5),
+#: acceleration (6-8), yaw (10) and yaw rate (11) ignored, 0b1101_1111_1000 (MAVLink common.xml
+#: POSITION_TARGET_TYPEMASK).
+POSITION_ONLY_TYPE_MASK = 3576
+
+# MAVLink common.xml ids
+_MSG_LOCAL_POSITION_NED = 32
+_MSG_GLOBAL_POSITION_INT = 33
+_MSG_SYSTEM_TIME = 2
+_MSG_HOME_POSITION = 242
+_MSG_EXTENDED_SYS_STATE = 245
+_CMD_DO_SET_MODE = 176
+_CMD_COMPONENT_ARM_DISARM = 400
+_CMD_NAV_TAKEOFF = 22
+_CMD_SET_MESSAGE_INTERVAL = 511
+_CMD_REQUEST_MESSAGE = 512
+_MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+_MAV_MODE_FLAG_SAFETY_ARMED = 128
+_MAV_TYPE_ONBOARD_CONTROLLER = 18
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_COMP_ID_ONBOARD_COMPUTER = 191
+_MAV_LANDED_STATE_ON_GROUND = 1
+
+_ENDPOINT = re.compile(
+    r"^(?P<scheme>udpout|udpin|udp|tcp|tcpin):(?P<host>[A-Za-z0-9_.\-]+|\[[0-9a-fA-F:]+\]):"
+    r"(?P<port>\d+)$"
+)
+_SERIAL = re.compile(r"^(?P<device>/dev/[A-Za-z0-9_./\-]+)(,(?P<baud>\d+))?$")
+
+
+def parse_endpoint(url: str, name: str = "endpoint") -> str:
+    """Check a pymavlink connection string; ValueError naming ``name`` when malformed.
+
+    Accepted: ``udpout:HOST:PORT`` (the SITL's, MAVProxy's ``--master`` style), ``udpin:``,
+    ``udp:``, ``tcp:``, ``tcpin:`` and a serial device ``/dev/ttyX[,BAUD]``.
+    """
+    if not isinstance(url, str):
+        raise TypeError(f"{name} must be a string, got {type(url).__name__}")
+    m = _ENDPOINT.match(url)
+    if m:
+        port = int(m.group("port"))
+        if not 1 <= port <= 65535:
+            raise ValueError(f"{name}: port must lie in [1, 65535], got {port} in {url!r}")
+        return url
+    m = _SERIAL.match(url)
+    if m:
+        return url
+    raise ValueError(
+        f"{name}: expected udpout:HOST:PORT (or udpin/udp/tcp/tcpin:HOST:PORT, /dev/DEVICE[,BAUD]),"
+        f" got {url!r}"
+    )
+
+
+def signing_key_from_text(text: str) -> bytes:
+    """A 32-byte MAVLink 2 signing key: 64 hex digits are the key, anything else a passphrase
+    hashed with SHA-256 (MAVProxy's ``signing setup PASSPHRASE``), as the SITL reads it."""
+    stripped = text.strip()
+    if not stripped:
+        raise ValueError("signing key text is empty")
+    if len(stripped) == 64:
+        try:
+            return bytes.fromhex(stripped)
+        except ValueError:
+            pass
+    return hashlib.sha256(stripped.encode("utf-8")).digest()
+
+
+@dataclass
+class VehicleState:
+    """What the daemon knows of one vehicle; times are wall (``monotonic``) unless ``_boot``."""
+
+    sysid: int | None = None
+    mode: int | None = None
+    armed: bool = False
+    landed: bool | None = None
+    last_heartbeat_wall_s: float | None = None
+    last_position_wall_s: float | None = None
+    time_boot_s: float | None = None  # the vehicle's clock, from the newest timed message
+    position_m: np.ndarray | None = None  # venue ENU, once the local origin is known
+    local_ned_m: np.ndarray | None = None  # as received
+    position_seq: int = 0  # how many positions have arrived on this connection
+    origin_offset_m: np.ndarray | None = None  # venue ENU of the local frame's origin
+    named_values: dict[str, tuple[float, float]] = field(default_factory=dict)  # name: (t, v)
+    statustexts: list[str] = field(default_factory=list)
+    acks: dict[int, int] = field(default_factory=dict)  # command: result
+
+    @property
+    def mode_name(self) -> str:
+        """Copter's name of the current mode (or ``mode N`` / ``unknown``)."""
+        if self.mode is None:
+            return "unknown"
+        return COPTER_MODES.get(self.mode, f"mode {self.mode}")
+
+    @property
+    def guided_and_armed(self) -> bool:
+        """True when the vehicle takes setpoints from a companion computer."""
+        return self.armed and self.mode == GUIDED
+
+
+class VehicleLink:
+    """One MAVLink connection to one autopilot (component 1), with typed commands.
+
+    Args:
+        name: the node's name (for logs).
+        url: a pymavlink connection string (:func:`parse_endpoint`).
+        geo: the venue frame (home point) for HOME_POSITION's geodetic part.
+        signing_key: a 32-byte MAVLink 2 key; outgoing messages are signed and unsigned incoming
+            ones refused.
+        source_system: our system id (an onboard companion computer's, 245 by default).
+        clock: wall clock (monotonic seconds), injectable for tests.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        url: str,
+        geo: GeoFrame,
+        signing_key: bytes | None = None,
+        source_system: int = 245,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.name = name
+        self.url = parse_endpoint(url, name)
+        self.geo = geo
+        self.signing_key = signing_key
+        self.source_system = int(source_system)
+        self._clock = clock
+        self._conn: Any = None
+        self.state = VehicleState()
+        self._last_sent_heartbeat = -math.inf
+        self.opened_at_s: float | None = None
+
+    # --- connection ---------------------------------------------------------------------------
+    @property
+    def is_open(self) -> bool:
+        """Whether a connection object exists (UDP has no handshake: see the heartbeat)."""
+        return self._conn is not None
+
+    def open(self) -> None:
+        """Open the connection (raises OSError when the endpoint cannot be opened)."""
+        self.close()
+        conn = mavutil.mavlink_connection(
+            self.url,
+            source_system=self.source_system,
+            source_component=_MAV_COMP_ID_ONBOARD_COMPUTER,
+            autoreconnect=False,
+        )
+        if self.signing_key is not None:
+            conn.setup_signing(self.signing_key, sign_outgoing=True, allow_unsigned_callback=None)
+        self._conn = conn
+        self.state = VehicleState()
+        self.opened_at_s = self._clock()
+        self._last_sent_heartbeat = -math.inf
+        self.send_heartbeat_if_due()
+
+    def close(self) -> None:
+        """Close the connection if open."""
+        if self._conn is not None:
+            try:
+                self._conn.close()
+            except OSError:
+                pass
+            self._conn = None
+
+    def _mav(self) -> Any:
+        if self._conn is None:
+            raise RuntimeError(f"{self.name}: not connected: call open() first")
+        return self._conn.mav
+
+    def send_heartbeat_if_due(self, period_s: float = 1.0) -> None:
+        """Our own 1 Hz heartbeat (a UDP vehicle only answers peers that speak)."""
+        now = self._clock()
+        if self._conn is None or now - self._last_sent_heartbeat < period_s:
+            return
+        self._last_sent_heartbeat = now
+        try:
+            self._mav().heartbeat_send(
+                _MAV_TYPE_ONBOARD_CONTROLLER, _MAV_AUTOPILOT_INVALID, 0, 0, 0
+            )
+        except OSError as exc:  # nobody listening yet (ECONNREFUSED on loopback)
+            log.debug("%s: heartbeat not sent: %s", self.name, exc)
+
+    # --- receiving ----------------------------------------------------------------------------
+    def poll(self, max_messages: int = 500) -> int:
+        """Read and apply whatever has arrived, without blocking; returns the count."""
+        if self._conn is None:
+            return 0
+        n = 0
+        while n < max_messages:
+            try:
+                msg = self._conn.recv_match(blocking=False)
+            except (OSError, ValueError) as exc:
+                log.debug("%s: receive failed: %s", self.name, exc)
+                break
+            if msg is None:
+                break
+            n += 1
+            self._apply(msg)
+        return n
+
+    def _apply(self, msg: Any) -> None:
+        mtype = msg.get_type()
+        if mtype == "BAD_DATA":
+            return
+        src_comp = msg.get_srcComponent()
+        if src_comp != 1:  # the autopilot is component 1; ignore other components' chatter
+            return
+        s = self.state
+        now = self._clock()
+        if s.sysid is None and mtype == "HEARTBEAT":
+            s.sysid = msg.get_srcSystem()
+        if s.sysid is not None and msg.get_srcSystem() != s.sysid:
+            return
+        if mtype == "HEARTBEAT":
+            if msg.autopilot == _MAV_AUTOPILOT_INVALID:
+                return
+            s.last_heartbeat_wall_s = now
+            s.armed = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
+            if msg.base_mode & _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+                s.mode = int(msg.custom_mode)
+        elif mtype == "LOCAL_POSITION_NED":
+            s.local_ned_m = np.array([msg.x, msg.y, msg.z], dtype=float)
+            self._set_time(msg.time_boot_ms)
+            if s.origin_offset_m is not None:
+                s.position_m = ned_to_enu(s.local_ned_m) + s.origin_offset_m
+                s.last_position_wall_s = now
+                s.position_seq += 1
+        elif mtype == "HOME_POSITION":
+            home_enu = self.geo.geodetic_to_enu(
+                msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3
+            )
+            s.origin_offset_m = np.asarray(home_enu, dtype=float) - ned_to_enu(
+                np.array([msg.x, msg.y, msg.z], dtype=float)
+            )
+        elif mtype == "SYSTEM_TIME":
+            self._set_time(msg.time_boot_ms)
+        elif mtype == "EXTENDED_SYS_STATE":
+            s.landed = int(msg.landed_state) == _MAV_LANDED_STATE_ON_GROUND
+        elif mtype == "NAMED_VALUE_FLOAT":
+            name = msg.name if isinstance(msg.name, str) else msg.name.decode("ascii", "replace")
+            s.named_values[name.rstrip("\x00")] = (msg.time_boot_ms * 1e-3, float(msg.value))
+        elif mtype == "STATUSTEXT":
+            text = msg.text if isinstance(msg.text, str) else msg.text.decode("ascii", "replace")
+            s.statustexts.append(text.rstrip("\x00"))
+            del s.statustexts[:-20]
+            log.info("%s says: %s", self.name, text.rstrip("\x00"))
+        elif mtype == "COMMAND_ACK":
+            s.acks[int(msg.command)] = int(msg.result)
+
+    def _set_time(self, time_boot_ms: int) -> None:
+        self.state.time_boot_s = time_boot_ms * 1e-3
+
+    # --- commands -----------------------------------------------------------------------------
+    def _target(self) -> int:
+        return self.state.sysid or 1
+
+    def command_long(self, command: int, *params: float) -> None:
+        """Send COMMAND_LONG to the autopilot; the ack lands in ``state.acks[command]``."""
+        p = [float(v) for v in params] + [0.0] * (7 - len(params))
+        self.state.acks.pop(int(command), None)
+        self._mav().command_long_send(self._target(), 1, int(command), 0, *p)
+
+    def request_streams(self, position_rate_hz: float) -> None:
+        """Ask for what the daemon needs: local position (and the clock in it) at
+        ``position_rate_hz``, landed state and SYSTEM_TIME at 1 Hz, HOME_POSITION once."""
+        for msg_id, rate in (
+            (_MSG_LOCAL_POSITION_NED, position_rate_hz),
+            (_MSG_EXTENDED_SYS_STATE, 1.0),
+            (_MSG_SYSTEM_TIME, 1.0),
+        ):
+            self.command_long(_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / rate)
+        self.command_long(_CMD_REQUEST_MESSAGE, _MSG_HOME_POSITION)
+
+    def request_home(self) -> None:
+        """Ask for HOME_POSITION once (MAV_CMD_REQUEST_MESSAGE)."""
+        self.command_long(_CMD_REQUEST_MESSAGE, _MSG_HOME_POSITION)
+
+    def set_mode(self, mode: int) -> None:
+        """MAV_CMD_DO_SET_MODE with a Copter custom mode."""
+        self.command_long(_CMD_DO_SET_MODE, _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(mode))
+
+    def arm(self) -> None:
+        """MAV_CMD_COMPONENT_ARM_DISARM, arm."""
+        self.command_long(_CMD_COMPONENT_ARM_DISARM, 1)
+
+    def takeoff(self, altitude_above_home_m: float) -> None:
+        """MAV_CMD_NAV_TAKEOFF to ``altitude_above_home_m`` (Copter: GUIDED, armed, landed)."""
+        self.command_long(_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, altitude_above_home_m)
+
+    def send_position_target(self, enu_m: np.ndarray, time_boot_s: float) -> tuple[float, ...]:
+        """SET_POSITION_TARGET_LOCAL_NED, position only (type_mask 3576), to a venue ENU point.
+
+        Returns the local NED triple sent. Safety checks belong to the caller
+        (:mod:`fgw_service.service.safety`); this only converts and sends.
+        """
+        offset = self.state.origin_offset_m
+        if offset is None:
+            raise RuntimeError(f"{self.name}: local origin unknown (no HOME_POSITION yet)")
+        ned = enu_to_ned(np.asarray(enu_m, dtype=float) - offset)
+        self._mav().set_position_target_local_ned_send(
+            int(time_boot_s * 1000) & 0xFFFFFFFF,
+            self._target(),
+            1,
+            mavutil.mavlink.MAV_FRAME_LOCAL_NED,
+            POSITION_ONLY_TYPE_MASK,
+            float(ned[0]),
+            float(ned[1]),
+            float(ned[2]),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        )
+        return (float(ned[0]), float(ned[1]), float(ned[2]))

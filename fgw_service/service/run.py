@@ -1,0 +1,142 @@
+"""Wiring the daemon: endpoints, signing, policy, logging, signals (``fgw-service run``)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from fgw_service.config import Scenario
+from fgw_service.flight.frames import GeoFrame
+from fgw_service.service.daemon import Service
+from fgw_service.service.live import LiveView
+from fgw_service.service.mavlink import VehicleLink, parse_endpoint, signing_key_from_text
+from fgw_service.service.record import FlightRecord
+
+__all__ = ["endpoints_for", "signing_key_for", "run_service", "setup_logging", "RunResult"]
+
+RECORD_NAME = "flight.jsonl"
+LOG_NAME = "service.log"
+
+
+def endpoints_for(
+    scenario: Scenario, fgw: str | None = None, faps: Sequence[str] | None = None
+) -> list[str]:
+    """The FGW's then each FAP's connection string: the flags, else ``service.endpoints``, else
+    the SITL's numbering (``udpout:127.0.0.1:5760 + 10 i``). ValueError naming the flag."""
+    n = 1 + len(scenario.faps)
+    configured = list(scenario.service.endpoints)
+    if configured and len(configured) != n:
+        raise ValueError(
+            f"service.endpoints: need {n} (the FGW, then each FAP), got {len(configured)}"
+        )
+    default = configured or [f"udpout:127.0.0.1:{5760 + 10 * i}" for i in range(n)]
+    out = [parse_endpoint(fgw, "--fgw") if fgw is not None else default[0]]
+    if faps:
+        if len(faps) != n - 1:
+            raise ValueError(
+                f"--fap: scenario {scenario.name!r} has {n - 1} FAP(s), got {len(faps)} --fap"
+            )
+        out += [parse_endpoint(u, "--fap") for u in faps]
+    else:
+        out += default[1:]
+    for i, url in enumerate(out):
+        parse_endpoint(url, f"service.endpoints[{i}]")
+    return out
+
+
+def signing_key_for(scenario: Scenario) -> bytes | None:
+    """The MAVLink 2 signing key named by ``service.signing_key_file`` / ``_env``, or None."""
+    cfg = scenario.service
+    if cfg.signing_key_file:
+        try:
+            text = Path(cfg.signing_key_file).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ValueError(
+                f"service.signing_key_file: cannot read {cfg.signing_key_file} ({exc.strerror})"
+            ) from None
+        return signing_key_from_text(text)
+    if cfg.signing_key_env:
+        text = os.environ.get(cfg.signing_key_env)
+        if not text:
+            raise ValueError(
+                f"service.signing_key_env: environment variable {cfg.signing_key_env} is not set"
+            )
+        return signing_key_from_text(text)
+    return None
+
+
+def setup_logging(log_dir: Path, verbose: bool = False) -> None:
+    """INFO (DEBUG with ``verbose``) to ``LOG_DIR/service.log``, warnings to stderr."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    root = logging.getLogger("fgw_service")
+    for h in list(root.handlers):
+        if getattr(h, "_fgw_service", False):
+            root.removeHandler(h)
+            h.close()
+    fmt = logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s")
+    fh = logging.FileHandler(log_dir / LOG_NAME, encoding="utf-8")
+    fh.setFormatter(fmt)
+    fh.setLevel(logging.DEBUG if verbose else logging.INFO)
+    sh = logging.StreamHandler(sys.stderr)
+    sh.setFormatter(fmt)
+    sh.setLevel(logging.DEBUG if verbose else logging.WARNING)
+    for h in (fh, sh):
+        h._fgw_service = True  # type: ignore[attr-defined]
+        root.addHandler(h)
+    root.setLevel(logging.DEBUG if verbose else logging.INFO)
+
+
+class RunResult(dict):
+    """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, inference times."""
+
+
+def run_service(
+    scenario: Scenario,
+    policy: Any,
+    endpoints: Sequence[str],
+    log_dir: str | Path,
+    metrics: str | None = None,
+    quiet: bool = False,
+    duration_s: float | None = None,
+    stream: TextIO | None = None,
+    verbose: bool = False,
+    handle_signals: bool = True,
+) -> RunResult:
+    """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`."""
+    log_dir = Path(log_dir)
+    setup_logging(log_dir, verbose)
+    key = signing_key_for(scenario)
+    geo = GeoFrame.from_home(scenario.venue.home)
+    names = [scenario.fgw.name, *[f.name for f in scenario.faps]]
+    links = [VehicleLink(n, u, geo, signing_key=key) for n, u in zip(names, endpoints, strict=True)]
+    record = FlightRecord(log_dir / RECORD_NAME)
+    view = LiveView(stream=stream, quiet=quiet)
+    service = Service(scenario, policy, links, record, metrics=metrics, view=view)
+    previous: dict[int, Any] = {}
+    if handle_signals:
+
+        def _stop(signum: int, _frame: Any) -> None:
+            service.request_stop(f"signal {signal.Signals(signum).name}")
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, _stop)
+    try:
+        reason = service.run(duration_s=duration_s)
+    finally:
+        record.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    ms = service.inference_ms
+    return RunResult(
+        reason=reason,
+        decisions=service.decisions,
+        refusals=service.refusals,
+        connected=service.decisions > 0 or not reason.startswith("no heartbeat"),
+        record=str(log_dir / RECORD_NAME),
+        inference_ms_max=max(ms) if ms else None,
+    )
