@@ -24,3 +24,11 @@ links:
 episode: {decision_interval_s: 1.0, step_m: 25, length_s: 230, random_start: true}
 observation: {include_throughput: true}
 reward: {kind: snr_balance, imbalance_weight: 2.0}
+training:
+  timesteps: 150000
+  n_envs: 2
+  seed: 0
+  checkpoint_every_steps: 25000
+  dqn: {learning_rate: 0.001, gamma: 0.9, batch_size: 64, buffer_size: 100000, learning_starts: 1000,
+        train_freq: 4, gradient_steps: 1, target_update_interval: 1000, exploration_fraction: 0.2,
+        exploration_initial_eps: 1.0, exploration_final_eps: 0.05, net_arch: [64, 32]}

@@ -13,7 +13,7 @@ from gymnasium import spaces
 from fgw_service.config import Scenario, load_scenario
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import HIGH, LOW, ObservationBuilder
-from fgw_service.policy.rewards import balance_reward
+from fgw_service.policy.rewards import balance_reward, reward_values
 from fgw_service.world import World, WorldStep
 
 __all__ = ["PositioningEnv", "ENV_ID"]
@@ -48,7 +48,8 @@ class PositioningEnv(gym.Env):
     ## Rewards
     The paper's balance reward ``a + b - w |a - b|`` (``w = reward.imbalance_weight``, 2):
     ``snr_balance`` over the mean SNR (dB) at every link's receiver, ``throughput_balance`` over
-    the throughput (Mbit/s) each FAP received, during the interval.
+    the throughput (Mbit/s) of every balanced node (each link's receiver with ``per_link``
+    traffic, each FAP's end-to-end flow with ``relayed``), during the interval.
 
     ## Starting State
     The FGW hovers at its configured start (or, with ``episode.random_start``, at a uniformly
@@ -173,5 +174,10 @@ class PositioningEnv(gym.Env):
 
     def _reward(self, result: WorldStep) -> float:
         r = self.scenario.reward
-        values = result.receiver_snrs_db if r.kind == "snr_balance" else result.fap_throughputs_mbps
+        values = reward_values(
+            self.scenario,
+            result.receiver_snrs_db,
+            result.link_throughputs_mbps,
+            result.fap_throughputs_mbps,
+        )
         return float(balance_reward(values, r.imbalance_weight))

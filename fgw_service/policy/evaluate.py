@@ -20,7 +20,8 @@ from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
 from fgw_service.policy.env import PositioningEnv
-from fgw_service.policy.oracle import OracleResult, balanced_throughputs, oracle
+from fgw_service.policy.oracle import OracleResult, oracle
+from fgw_service.policy.rewards import balanced_throughputs
 from fgw_service.policy.train import atomic_write_text
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
 

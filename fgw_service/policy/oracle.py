@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from fgw_service.config import Scenario
-from fgw_service.policy.rewards import balance_reward
+from fgw_service.policy.rewards import balance_reward, balanced_nodes
 from fgw_service.radio import relay_throughput, sweep
 from fgw_service.world import link_params, link_snr_db, make_link
 
-__all__ = ["OracleResult", "balanced_nodes", "oracle", "settled_curve"]
+__all__ = ["OracleResult", "oracle", "settled_curve"]
 
 #: the settled curves: a fresh link per distance, warmed up, then measured (whole seconds)
 CURVE_STEP_M = 5.0
@@ -32,24 +32,6 @@ WARMUP_S = 3
 MEASURE_S = 5
 #: cells whose minimum throughput is within this fraction of the best form the optimal plateau
 PLATEAU = 0.01
-
-
-def balanced_nodes(scenario: Scenario) -> list[str]:
-    """The nodes whose throughput the objective balances, in order."""
-    if scenario.reward.kind == "throughput_balance":
-        return [f.name for f in scenario.faps]
-    return [scenario.fgw.name, *[f.name for f in scenario.faps]]
-
-
-def balanced_throughputs(
-    scenario: Scenario, link_mbps: list[float], fap_mbps: list[float]
-) -> dict[str, float]:
-    """Each balanced node's throughput from the links' and the FAPs' throughputs."""
-    if scenario.reward.kind == "throughput_balance":
-        return {f.name: t for f, t in zip(scenario.faps, fap_mbps, strict=True)}
-    out = {scenario.fgw.name: link_mbps[0]}
-    out.update({f.name: t for f, t in zip(scenario.faps, fap_mbps, strict=True)})
-    return out
 
 
 def settled_curve(scenario: Scenario, link_index: int, max_distance_m: float, seed: int = 0):
@@ -130,15 +112,9 @@ def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
     else:
         fap_mbps = link_mbps[:, 1:]
     nodes = balanced_nodes(s)
-    if s.reward.kind == "throughput_balance":
-        balanced = fap_mbps
-    else:
-        balanced = np.concatenate([link_mbps[:, :1], fap_mbps], axis=1)
+    balanced = fap_mbps if s.traffic.mode == "relayed" else link_mbps
     mins = balanced.min(axis=1)
-    if s.reward.kind == "snr_balance":
-        values = np.stack(link_snr, axis=1)
-    else:
-        values = fap_mbps
+    values = np.stack(link_snr, axis=1) if s.reward.kind == "snr_balance" else balanced
     w = s.reward.imbalance_weight
     rewards = np.array([balance_reward(v, w) for v in values])
     # settled throughput is step-like in distance (one MCS per band), so many cells tie: take

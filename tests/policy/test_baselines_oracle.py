@@ -10,7 +10,8 @@ import pytest
 
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline, equal_snr_point, grid_action_towards
-from fgw_service.policy.oracle import balanced_nodes, oracle
+from fgw_service.policy.oracle import oracle
+from fgw_service.policy.rewards import balanced_nodes
 from fgw_service.policy.sweep import run_sweep
 from fgw_service.world import link_snr_db
 from tests.policy.conftest import scenario
