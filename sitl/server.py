@@ -54,6 +54,8 @@ def radio_names() -> dict[str, str]:
         "RX_MBPS": "throughput received on the vehicle's incoming link, last second, Mbit/s",
         "RX_SNR": "mean SNR at the vehicle's receiver over the last second, dB",
         "RX_DIST": "mean distance to the link's transmitter over the last second, m",
+        "FLOW_MBPS": "a FAP's flow from the Backhaul, last second, Mbit/s: its link's throughput "
+        "with per-link traffic, bounded by both hops with relayed traffic",
     }
 
 
@@ -273,6 +275,8 @@ class SitlServer:
                 "RX_SNR": float(report.mean_snr_db),
                 "RX_DIST": float(d.mean()),
             }
+        for i, flow in radio.flows_mbps.items():
+            per_vehicle.setdefault(i, {})["FLOW_MBPS"] = float(flow)
         for i, values in per_vehicle.items():
             self.vehicles[i].publish_named_values(values)
         if self._record is not None:

@@ -39,6 +39,9 @@ class RadioSecond:
     time_s: float
     reports: list[Any]  # IntervalReport per link, in the scenario's order
     distances_m: list[np.ndarray] = field(repr=False)  # per link, one value per sample
+    #: per FAP vehicle index, the throughput its flow received: its own link's with per-link
+    #: traffic, the relay composition of both hops with relayed traffic (as the shared world)
+    flows_mbps: dict[int, float] = field(default_factory=dict)
 
 
 class SitlWorld:
@@ -61,6 +64,7 @@ class SitlWorld:
         link_ends: Sequence[tuple[int | None, int | None]],
         backhaul_m: Sequence[float],
         step_s: float = 0.05,
+        relayed: bool = False,
     ) -> None:
         if len(vehicles) != len(names) or not vehicles:
             raise ValueError("vehicles and names must be non-empty and of equal length")
@@ -77,6 +81,7 @@ class SitlWorld:
         self.link_ends = list(link_ends)
         self.backhaul_m = np.asarray(backhaul_m, dtype=float)
         self.step_s = float(step_s)
+        self.relayed = bool(relayed)
         self._steps_per_sample = int(round(per))
         self._samples_per_radio = int(round(RADIO_INTERVAL_S / SAMPLE_INTERVAL_S))
         self._step_count = 0
@@ -104,6 +109,7 @@ class SitlWorld:
             ends,
             scenario.position3_m(scenario.backhaul),
             step_s=step_s,
+            relayed=scenario.traffic.mode == "relayed",
         )
         self.world = world
         return self
@@ -151,7 +157,23 @@ class SitlWorld:
             d = np.linalg.norm(a - b, axis=-1)
             distances.append(d)
             reports.append(link.advance(d, SAMPLE_INTERVAL_S))
-        return RadioSecond(self.time_s, reports, distances), new_failures
+        return RadioSecond(self.time_s, reports, distances, self._flows(reports)), new_failures
+
+    def _flows(self, reports: list[Any]) -> dict[int, float]:
+        """Each FAP flow's received throughput (FAP vehicle index -> Mbit/s)."""
+        fap_links = [(k, dst) for k, (src, dst) in enumerate(self.link_ends)
+                     if src is not None and dst is not None]
+        if not self.relayed:
+            return {dst: float(reports[k].throughput_mbps) for k, dst in fap_links}
+        from fgw_service.radio import relay_throughput
+
+        backhaul = next(k for k, (src, _dst) in enumerate(self.link_ends) if src is None)
+        relay = relay_throughput(
+            float(reports[backhaul].throughput_mbps),
+            [float(reports[k].throughput_mbps) for k, _ in fap_links],
+            [float(self.links[k].offered_load_mbps) for k, _ in fap_links],
+        )
+        return {dst: float(f) for (_, dst), f in zip(fap_links, relay.flow_mbps, strict=True)}
 
 
 def _position(vehicle: Any) -> np.ndarray:

@@ -401,3 +401,51 @@ def test_signing_key_named_in_the_config(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait(timeout=5)
+
+
+def test_relayed_flows_published_per_fap():
+    from fgw_service.radio import relay_throughput
+
+    running = start_sitl(speedup=40.0, scenario_path=ROOT / "configs" / "two_faps.yaml")
+    try:
+        clients = [Client(running.port(i)) for i in range(3)]
+        got: dict = {}
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline:
+            for c in clients:
+                m = c.conn.recv_match(type="NAMED_VALUE_FLOAT", blocking=True, timeout=0.02)
+                if m is not None:
+                    got.setdefault(m.time_boot_ms, {})[(m.get_srcSystem(), m.name)] = m.value
+        offered = [link.offered_load_mbps for link in running.server.world.links[1:]]
+    finally:
+        running.stop()
+    complete = [v for v in got.values() if len(v) == 3 * 3 + 2]  # 3 RX_* each, 2 FLOW_MBPS
+    assert len(complete) >= 3
+    for v in complete:
+        relay = relay_throughput(v[(1, "RX_MBPS")], [v[(2, "RX_MBPS")], v[(3, "RX_MBPS")]],
+                                 offered)
+        assert v[(2, "FLOW_MBPS")] == pytest.approx(relay.flow_mbps[0], abs=1e-3)
+        assert v[(3, "FLOW_MBPS")] == pytest.approx(relay.flow_mbps[1], abs=1e-3)
+        assert v[(2, "FLOW_MBPS")] <= v[(2, "RX_MBPS")] + 1e-3
+
+
+def test_out_pushes_the_stream_to_a_listening_station():
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as gcs:
+        gcs.bind(("127.0.0.1", 0))
+        gcs.settimeout(3.0)
+        running = start_sitl(speedup=20.0, outs=[gcs.getsockname()])
+        try:
+            seen = set()
+            deadline = time.monotonic() + 3
+            parser = mavlink2.MAVLink(None)
+            parser.robust_parsing = True
+            while time.monotonic() < deadline and len(seen) < 2:
+                data, _ = gcs.recvfrom(65535)
+                for m in parser.parse_buffer(data) or []:
+                    if m.get_type() == "HEARTBEAT":
+                        seen.add(m.get_srcSystem())
+            assert seen == {1, 2}  # both vehicles, without the station sending anything
+        finally:
+            running.stop()
