@@ -221,8 +221,9 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
 def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Every subcommand that exists."""
     from fgw_service.radio.cli import register as add_radio
+    from fgw_service.service.cli import register as add_service
 
-    return [_add_check, add_radio, _add_train, _add_evaluate, _add_sweep]
+    return [_add_check, add_radio, _add_train, _add_evaluate, _add_sweep, add_service]
 
 
 def build_parser() -> argparse.ArgumentParser:

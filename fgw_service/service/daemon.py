@@ -42,8 +42,7 @@ from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import ObservationBuilder
-from fgw_service.policy.oracle import balanced_throughputs
-from fgw_service.policy.rewards import balance_reward
+from fgw_service.policy.rewards import balance_reward, balanced_throughputs, reward_values
 from fgw_service.radio import relay_throughput
 from fgw_service.service.mavlink import GUIDED, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
@@ -443,13 +442,11 @@ class Service:
         )
 
     def _airborne(self) -> bool:
+        """At the flight altitude (within ``AIRBORNE_FRACTION``): where the policy was trained."""
         s = self.links[0].state
         if s.position_m is None:
             return False
-        z = float(s.position_m[2])
-        return z >= AIRBORNE_FRACTION * self.altitude_m or (
-            s.landed is False and z >= self.cfg.min_altitude_m
-        )
+        return float(s.position_m[2]) >= AIRBORNE_FRACTION * self.altitude_m
 
     def _retry(self, key: str) -> bool:
         now = self._clock()
@@ -569,7 +566,7 @@ class Service:
             self._refused(setpoint, verdict.reason)
         fap_tput = self._fap_throughputs(tput)
         balanced = balanced_throughputs(s, tput, fap_tput)
-        reward = self._reward(snr, fap_tput)
+        reward = self._reward(snr, tput, fap_tput)
         self.decisions += 1
         line = self.record.write(
             "decision",
@@ -619,13 +616,16 @@ class Service:
             return [float(v) for v in relay_throughput(tput[0], tput[1:], offered).flow_mbps]
         return list(tput[1:])
 
-    def _reward(self, snr: list[float | None], fap_tput: list[float]) -> float | None:
-        r = self.scenario.reward
-        if r.kind == "snr_balance":
-            if any(v is None for v in snr):
-                return None
-            return float(balance_reward([float(v) for v in snr], r.imbalance_weight))
-        return float(balance_reward(fap_tput, r.imbalance_weight))
+    def _reward(
+        self, snr: list[float | None], tput: list[float], fap_tput: list[float]
+    ) -> float | None:
+        """The env's reward (:func:`fgw_service.policy.rewards.reward_values`), or None when a
+        quantity it needs is missing (no SNR from the source)."""
+        s = self.scenario
+        if s.reward.kind == "snr_balance" and any(v is None for v in snr):
+            return None
+        values = reward_values(s, [0.0 if v is None else v for v in snr], tput, fap_tput)
+        return float(balance_reward(values, s.reward.imbalance_weight))
 
     # --- the end --------------------------------------------------------------------------------
     def _shutdown(self, reason: str) -> None:

@@ -1,0 +1,165 @@
+"""Figures and a summary from a flight record (``fgw-service report LOG --out DIR``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fgw_service.service.record import read_record
+
+__all__ = ["load_flight", "summarize", "draw_figures", "LAST_S"]
+
+#: The headline window: the last 20 s of the flight, as the evaluator's ``LAST_S``.
+LAST_S = 20.0
+
+
+def load_flight(path: str | Path) -> dict[str, Any]:
+    """A record split into its ``start`` line, decisions, events and ``end`` line.
+
+    ValueError naming the file when it holds no ``start`` line (not a flight record).
+    """
+    lines = list(read_record(path))
+    start = next((x for x in lines if x.get("type") == "start"), None)
+    if start is None:
+        raise ValueError(f"flight record {path}: no 'start' line (not a flight record?)")
+    return {
+        "start": start,
+        "decisions": [x for x in lines if x.get("type") == "decision"],
+        "events": [x for x in lines if x.get("type") == "event"],
+        "end": next((x for x in reversed(lines) if x.get("type") == "end"), None),
+    }
+
+
+def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The flight's summary: final FGW position and distances, throughput of each balanced node
+    over the last 20 s (and their minimum), against the oracle's when given."""
+    start, decisions = flight["start"], flight["decisions"]
+    names = start["vehicles"]
+    out: dict[str, Any] = {
+        "scenario": start.get("scenario"),
+        "metrics_source": start.get("metrics"),
+        "decisions": len(decisions),
+        "refusals": sum(1 for e in flight["events"] if e.get("event") == "refused"),
+        "events": _count([e.get("event") for e in flight["events"]]),
+        "end_reason": None if flight["end"] is None else flight["end"].get("reason"),
+    }
+    if not decisions:
+        out.update(last20s_min_throughput_mbps=None)
+        if oracle is not None:
+            out["oracle_min_throughput_mbps"] = oracle["min_throughput_mbps"]
+            out["oracle"] = oracle
+        return out
+    last = decisions[-1]
+    positions = last["positions_m"]
+    fgw = np.asarray(positions[names[0]][:2], dtype=float)
+    out["final_time_s"] = last["t_s"]
+    out["final_fgw_position_m"] = [round(float(c), 2) for c in positions[names[0]]]
+    out["final_distances_m"] = {
+        k: round(float(np.linalg.norm(fgw - np.asarray(v[:2], dtype=float))), 2)
+        for k, v in positions.items()
+        if k != names[0]
+    }
+    interval = float(start.get("interval_s") or 1.0)
+    n = max(1, int(round(LAST_S / interval)))
+    window = decisions[-n:]
+    nodes = list(window[-1]["balanced_mbps"])
+    last_mean = {k: float(np.mean([d["balanced_mbps"][k] for d in window])) for k in nodes}
+    out["last20s_throughput_mbps"] = {k: round(v, 3) for k, v in last_mean.items()}
+    out["last20s_min_throughput_mbps"] = round(min(last_mean.values()), 3)
+    links = [f"{a}->{b}" for a, b in start.get("links", [])]
+    out["last20s_link_throughputs_mbps"] = {
+        name: round(float(np.mean([d["link_throughputs_mbps"][i] for d in window])), 3)
+        for i, name in enumerate(links)
+    }
+    ms = [d["inference_ms"] for d in decisions if d.get("inference_ms") is not None]
+    out["inference_ms_median"] = round(float(np.median(ms)), 3)
+    out["inference_ms_max"] = round(float(np.max(ms)), 3)
+    if oracle is not None:
+        cell = np.asarray(oracle["cell_m"], dtype=float)
+        out["oracle_min_throughput_mbps"] = round(float(oracle["min_throughput_mbps"]), 3)
+        out["oracle_throughputs_mbps"] = {
+            k: round(float(v), 3) for k, v in oracle["throughputs_mbps"].items()
+        }
+        out["oracle_cell_m"] = [float(c) for c in cell]
+        out["distance_to_oracle_cell_m"] = round(float(np.linalg.norm(fgw - cell)), 2)
+        best = float(oracle["min_throughput_mbps"])
+        out["fraction_of_oracle"] = (
+            round(out["last20s_min_throughput_mbps"] / best, 4) if best > 0 else None
+        )
+    return out
+
+
+def _count(items: Sequence[Any]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for x in items:
+        out[str(x)] = out.get(str(x), 0) + 1
+    return out
+
+
+def draw_figures(
+    flight: dict[str, Any], out_dir: str | Path, oracle_cell_m: Sequence[float] | None = None
+) -> list[Path]:
+    """``trajectory.png`` (every vehicle's track, the setpoints, the Backhaul, the oracle's
+    cell) and ``throughput.png`` (each link's and each balanced node's throughput)."""
+    from fgw_service.report import NodeMark, plot_series, plot_trajectories
+
+    out_dir = Path(out_dir)
+    start, decisions = flight["start"], flight["decisions"]
+    if not decisions:
+        raise ValueError("the flight record holds no decision: nothing to draw")
+    names = start["vehicles"]
+    width, height = start.get("venue") or (1000.0, 1000.0)
+    tracks = {
+        name: np.array([d["positions_m"][name][:2] for d in decisions], dtype=float)
+        for name in names
+    }
+    tracks[f"{names[0]} setpoint"] = np.array([d["setpoint_m"][:2] for d in decisions])
+    marks = []
+    backhaul = start.get("backhaul_m")
+    if backhaul is not None:
+        marks.append(NodeMark("backhaul", (backhaul[0], backhaul[1]), "backhaul"))
+    for name in names[1:]:
+        p = decisions[-1]["positions_m"][name]
+        marks.append(NodeMark(name, (p[0], p[1]), "fap"))
+    if oracle_cell_m is not None:
+        marks.append(NodeMark("oracle", (oracle_cell_m[0], oracle_cell_m[1]), "oracle"))
+    paths = [
+        plot_trajectories(
+            out_dir / "trajectory.png",
+            float(width),
+            float(height),
+            tracks,
+            marks,
+            title=f"{start.get('scenario')}: the daemon's flight ({start.get('metrics')} metrics)",
+        )
+    ]
+    t = [d["t_s"] for d in decisions]
+    series = {
+        f"{a}->{b}": [d["link_throughputs_mbps"][i] for d in decisions]
+        for i, (a, b) in enumerate(start.get("links", []))
+    }
+    for node in decisions[-1]["balanced_mbps"]:
+        series[f"{node} (balanced)"] = [d["balanced_mbps"].get(node, math.nan) for d in decisions]
+    paths.append(
+        plot_series(
+            out_dir / "throughput.png",
+            t,
+            series,
+            "FGW clock (s)",
+            "throughput over the last interval (Mbit/s)",
+            title=f"{start.get('scenario')}: throughput per link",
+        )
+    )
+    return paths
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Write JSON atomically (temporary file, then rename)."""
+    from fgw_service.policy.train import atomic_write_text
+
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
