@@ -117,6 +117,8 @@ struct Probe
     uint64_t dataMpdusInPsdus{0};
     uint64_t maxMpdusInPsdu{0};
     uint64_t dataPsduBytes{0};
+    // BlockAckReq frames sent (any rate): a burst of them is ns-3's BlockAckReq stall.
+    uint64_t blockAckReqs{0};
 };
 
 void
@@ -155,7 +157,18 @@ SnifferRx(Probe* probe,
 void
 PsduTx(Probe* probe, WifiConstPsduMap psdus, WifiTxVector txVector, double /* txPowerW */)
 {
-    if (!probe->measuring || txVector.GetModulationClass() != WIFI_MOD_CLASS_HT)
+    if (!probe->measuring)
+    {
+        return;
+    }
+    for (const auto& [staId, psdu] : psdus)
+    {
+        if (psdu->GetHeader(0).IsBlockAckReq())
+        {
+            probe->blockAckReqs++;
+        }
+    }
+    if (txVector.GetModulationClass() != WIFI_MOD_CLASS_HT)
     {
         return;
     }
@@ -377,6 +390,7 @@ struct PointResult
     std::map<int, uint64_t> drops;
     uint64_t dataPsdus{0};
     uint64_t dataMpdusInPsdus{0};
+    uint64_t blockAckReqs{0};
     double wallS{0.0};
     double simS{0.0};
 };
@@ -466,6 +480,7 @@ RunPoint(const LinkSettings& s, double distanceM, double warmupS, double seconds
     r.drops = probe.drops;
     r.dataPsdus = probe.dataPsdus;
     r.dataMpdusInPsdus = probe.dataMpdusInPsdus;
+    r.blockAckReqs = probe.blockAckReqs;
     return r;
 }
 
@@ -585,7 +600,7 @@ ModeCurve(const LinkSettings& s,
              << "," << r.drops[WIFI_MAC_DROP_EXPIRED_LIFETIME] / seconds << ","
              << r.drops[WIFI_MAC_DROP_FAILED_ENQUEUE] / seconds << ","
              << (r.dataPsdus ? static_cast<double>(r.dataMpdusInPsdus) / r.dataPsdus : 0.0)
-             << "\n";
+             << "," << r.blockAckReqs / seconds << "\n";
         std::cerr << "distance " << d << " m snr " << r.snrDb << " dB mean " << mean
                   << " Mbit/s (wall " << std::setprecision(2) << r.wallS << " s)\n";
     }
@@ -606,11 +621,14 @@ ModeCurve(const LinkSettings& s,
          " max_tx_per_mpdu: most transmissions of one MPDU seen; drop_retry_per_s,"
          " drop_lifetime_per_s, drop_enqueue_per_s: WifiMac DroppedMpdu of data MPDUs per"
          " measured second, by reason (retry limit, WifiMacQueue MaxDelay, queue full);"
-         " mpdus_per_psdu: mean data MPDUs per transmitted PSDU (A-MPDU size)\n";
+         " mpdus_per_psdu: mean data MPDUs per transmitted PSDU (A-MPDU size); bar_per_s:"
+         " BlockAckReq frames sent per measured second (hundreds per second = the link is stuck"
+         " repeating a BlockAckReq, see docs/ns3-reference.md)\n";
     f << "# ns-3 speed: " << std::setprecision(4) << totalSim << " simulated link-seconds in "
       << totalWall << " wall-seconds (" << totalSim / totalWall << " link-s/s)\n";
     f << "distance_m,snr_db,mean_mbps,min_mbps,max_mbps,top_mcs,mcs_mix,tx_per_mpdu,"
-         "max_tx_per_mpdu,drop_retry_per_s,drop_lifetime_per_s,drop_enqueue_per_s,mpdus_per_psdu\n";
+         "max_tx_per_mpdu,drop_retry_per_s,drop_lifetime_per_s,drop_enqueue_per_s,mpdus_per_psdu,"
+         "bar_per_s\n";
     f << body.str();
     std::cerr << "wrote " << out << " (" << totalSim / totalWall << " link-s/s)\n";
     return 0;
@@ -631,6 +649,7 @@ ModeStep(const LinkSettings& s,
     int nBins = static_cast<int>(std::lround(seconds / binS));
     std::vector<std::vector<double>> all;
     std::vector<std::vector<double>> allMcs; // mean MCS of data MPDUs sent per bin, NaN if none
+    std::vector<std::vector<double>> allBars; // BlockAckReq frames sent per second, per bin
     for (int k = 0; k < runs; ++k)
     {
         RngSeedManager::SetSeed(1);
@@ -643,8 +662,14 @@ ModeStep(const LinkSettings& s,
         probe.measuring = true;
         auto mcsBins = std::make_shared<std::vector<double>>(nBins, std::nan(""));
         auto prev = std::make_shared<std::pair<double, double>>(0.0, 0.0);
+        auto barBins = std::make_shared<std::vector<double>>(nBins, 0.0);
+        auto prevBars = std::make_shared<uint64_t>(0);
         for (int i = 0; i < nBins; ++i)
         {
+            Simulator::Schedule(Seconds((i + 1) * binS), [&probe, barBins, prevBars, i, binS]() {
+                (*barBins)[i] = (probe.blockAckReqs - *prevBars) / binS;
+                *prevBars = probe.blockAckReqs;
+            });
             Simulator::Schedule(Seconds((i + 1) * binS), [&probe, mcsBins, prev, i]() {
                 double weighted = 0.0;
                 double count = 0.0;
@@ -667,6 +692,7 @@ ModeStep(const LinkSettings& s,
         Simulator::Destroy();
         all.push_back(bins);
         allMcs.push_back(*mcsBins);
+        allBars.push_back(*barBins);
         std::cerr << "step run " << firstRun + k << " done\n";
     }
     std::ofstream f(out);
@@ -676,10 +702,11 @@ ModeStep(const LinkSettings& s,
       << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
       << "), mbps = mean over runs, mbps_runK = run K; mcs_mean = mean HT MCS of the data MPDUs"
       << " the sender transmitted in the bin (incl. retries and sampling), averaged over the runs"
-      << " that transmitted in it\n";
+      << " that transmitted in it; bar_per_s = BlockAckReq frames sent per second in the bin,"
+      << " mean over runs\n";
     f << "# snr_db before/after the step: " << std::setprecision(4) << ComputedSnrDb(s, fromM)
       << " / " << ComputedSnrDb(s, toM) << " (Friis CalcRxPower minus noise_dbm)\n";
-    f << "t_start_s,mbps,mcs_mean";
+    f << "t_start_s,mbps,mcs_mean,bar_per_s";
     for (int k = 0; k < runs; ++k)
     {
         f << ",mbps_run" << firstRun + k;
@@ -709,6 +736,12 @@ ModeStep(const LinkSettings& s,
         {
             f << mcsSum / mcsN;
         }
+        double bars = 0.0;
+        for (const auto& b : allBars)
+        {
+            bars += b[i] / runs;
+        }
+        f << "," << bars;
         for (const auto& b : all)
         {
             f << "," << b[i];

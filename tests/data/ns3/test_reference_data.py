@@ -75,7 +75,10 @@ def test_every_file_records_its_command(path: Path) -> None:
 @pytest.mark.parametrize("path", CURVES, ids=lambda p: p.name)
 def test_curve_columns_distances_and_snr(path: Path) -> None:
     header, rows = read(path)
-    assert list(rows[0])[:5] == ["distance_m", "snr_db", "mean_mbps", "min_mbps", "max_mbps"]
+    assert list(rows[0]) == ["distance_m", "snr_db", "mean_mbps", "min_mbps", "max_mbps",
+                             "top_mcs", "mcs_mix", "tx_per_mpdu", "max_tx_per_mpdu",
+                             "drop_retry_per_s", "drop_lifetime_per_s", "drop_enqueue_per_s",
+                             "mpdus_per_psdu", "bar_per_s"]
     distances = [float(r["distance_m"]) for r in rows]
     assert distances == [25.0 + 25.0 * i for i in range(64)]
     tx = float(setting(header, r"tx_power_dbm=([-\d.]+)"))
@@ -114,10 +117,31 @@ def test_defaults_curve_shape() -> None:
     assert all(a + 1.0 >= b for a, b in zip(means, means[1:], strict=False))
 
 
+def test_documented_blockackreq_stall_is_flagged() -> None:
+    """docs/ns3-reference.md: at 1575 m without preamble detection the link stalls, and only
+    there; the stall shows as hundreds of BlockAckReqs per second."""
+    _, rows = read(DATA / "curve_16dbm_2412_nopd.csv")
+    by_d = {float(r["distance_m"]): r for r in rows}
+    stalled = by_d[1575.0]
+    assert float(stalled["bar_per_s"]) > 100.0 and float(stalled["min_mbps"]) == 0.0
+    for d, row in by_d.items():
+        if float(row["mean_mbps"]) > 5.0:
+            assert float(row["bar_per_s"]) < 50.0, d
+
+
+def test_aggregation_is_time_limited() -> None:
+    """A-MPDUs hold 3 MPDUs per 6.5 Mbit/s of PHY rate: the 5484 us PPDU limit, not 65535 B."""
+    _, rows = read(DATA / "aggregation_constant_mcs.csv")
+    assert [int(float(r["max_mpdus_per_ppdu"])) for r in rows] == [3, 6, 9, 12, 18, 24, 27, 30]
+    for row in rows:
+        assert 5400 <= int(row["mean_ppdu_us"]) <= 5484
+        assert 0.88 < float(row["goodput_over_phy_rate"]) < 0.91
+
+
 @pytest.mark.parametrize("path", STEPS, ids=lambda p: p.name)
 def test_step_files(path: Path) -> None:
     header, rows = read(path)
-    assert list(rows[0])[:3] == ["t_start_s", "mbps", "mcs_mean"]
+    assert list(rows[0])[:4] == ["t_start_s", "mbps", "mcs_mean", "bar_per_s"]
     at_s = float(setting(header, r"until t=([\d.]+) s"))
     t = [float(r["t_start_s"]) for r in rows]
     assert t[0] == 0.0 and all(b > a for a, b in zip(t, t[1:], strict=False))
