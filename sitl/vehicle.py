@@ -107,7 +107,8 @@ _MIN_WALL_DISARM_S = 5.0
 #: Take-off is complete within this many metres of its altitude (ArduPilot's takeoff finishes
 #: when the position controller's target reaches the altitude; the vehicle is then close).
 _TAKEOFF_DONE_M = 1.0
-_MAX_STREAM_HZ = 50.0
+#: Streams are sent at most once per SITL tick (0.05 s of simulated time): 20 Hz.
+_MAX_STREAM_HZ = 20.0
 
 
 class Airframe(Protocol):
