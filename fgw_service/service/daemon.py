@@ -137,6 +137,11 @@ class Service:
         self.shim = ActionShim.for_scenario(s)
         self.fence = Geofence.for_scenario(s)
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
+        if not self.fence.min_z_m <= self.altitude_m <= self.fence.max_z_m:
+            raise ValueError(
+                f"service.takeoff_altitude_m: the flight altitude {self.altitude_m:g} m lies "
+                f"outside the altitude limits [{self.fence.min_z_m:g}, {self.fence.max_z_m:g}] m"
+            )
         kind = metrics or self.cfg.metrics
         self.metrics: MetricsSource = make_metrics(
             kind, s, lambda: [link.state for link in self.links], clock=clock

@@ -17,7 +17,14 @@ from fgw_service.service.live import LiveView
 from fgw_service.service.mavlink import VehicleLink, parse_endpoint, signing_key_from_text
 from fgw_service.service.record import FlightRecord
 
-__all__ = ["endpoints_for", "signing_key_for", "run_service", "setup_logging", "RunResult"]
+__all__ = [
+    "endpoints_for",
+    "signing_key_for",
+    "build_service",
+    "run_service",
+    "setup_logging",
+    "RunResult",
+]
 
 RECORD_NAME = "flight.jsonl"
 LOG_NAME = "service.log"
@@ -91,6 +98,33 @@ def setup_logging(log_dir: Path, verbose: bool = False) -> None:
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
 
 
+def build_service(
+    scenario: Scenario,
+    policy: Any,
+    endpoints: Sequence[str],
+    log_dir: str | Path,
+    metrics: str | None = None,
+    quiet: bool = False,
+    stream: TextIO | None = None,
+) -> Service:
+    """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``) and live view."""
+    key = signing_key_for(scenario)
+    geo = GeoFrame.from_home(scenario.venue.home)
+    names = [scenario.fgw.name, *[f.name for f in scenario.faps]]
+    if len(endpoints) != len(names):
+        raise ValueError(
+            f"endpoints: need {len(names)} (the FGW, then each FAP), got {len(endpoints)}"
+        )
+    links = [VehicleLink(n, u, geo, signing_key=key) for n, u in zip(names, endpoints, strict=True)]
+    record = FlightRecord(Path(log_dir) / RECORD_NAME)
+    view = LiveView(stream=stream, quiet=quiet)
+    try:
+        return Service(scenario, policy, links, record, metrics=metrics, view=view)
+    except Exception:
+        record.close()
+        raise
+
+
 class RunResult(dict):
     """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, inference times."""
 
@@ -110,13 +144,8 @@ def run_service(
     """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`."""
     log_dir = Path(log_dir)
     setup_logging(log_dir, verbose)
-    key = signing_key_for(scenario)
-    geo = GeoFrame.from_home(scenario.venue.home)
-    names = [scenario.fgw.name, *[f.name for f in scenario.faps]]
-    links = [VehicleLink(n, u, geo, signing_key=key) for n, u in zip(names, endpoints, strict=True)]
-    record = FlightRecord(log_dir / RECORD_NAME)
-    view = LiveView(stream=stream, quiet=quiet)
-    service = Service(scenario, policy, links, record, metrics=metrics, view=view)
+    service = build_service(scenario, policy, endpoints, log_dir, metrics, quiet, stream)
+    record = service.record
     previous: dict[int, Any] = {}
     if handle_signals:
 

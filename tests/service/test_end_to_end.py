@@ -1,0 +1,306 @@
+"""The daemon against the SITL over loopback UDP: each in its own process, sped up, bounded."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+from fgw_service.service.report import load_flight, summarize
+from tests.service.conftest import (
+    ROOT,
+    DaemonThread,
+    TowardsPolicy,
+    UdpRelay,
+    scenario_with,
+)
+
+GUIDED, LOITER = 4, 5
+
+
+def _pilot(port: int):
+    """A ground station (the 'pilot') on the FGW's endpoint."""
+    conn = mavutil.mavlink_connection(
+        f"udpout:127.0.0.1:{port}", source_system=255, source_component=190
+    )
+    conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+    return conn
+
+
+def _set_mode(conn, mode: int, timeout_s: float = 5.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        conn.mav.heartbeat_send(6, 8, 0, 0, 0)
+        conn.mav.command_long_send(1, 1, 176, 0, 1, mode, 0, 0, 0, 0, 0)
+        m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.3)
+        if m is not None and m.get_srcComponent() == 1 and m.custom_mode == mode:
+            return
+    raise AssertionError(f"the SITL did not switch to mode {mode}")
+
+
+def _env_flight(scenario, policy, steps: int) -> dict[str, float]:
+    """The same policy flown in the training env from the same start: the last 20 s mean of
+    every balanced node's throughput."""
+    from fgw_service.policy.env import PositioningEnv
+    from fgw_service.policy.rewards import balanced_throughputs
+
+    env = PositioningEnv(scenario, random_start=False)
+    obs, _ = env.reset(seed=0)
+    series = []
+    for _ in range(steps):
+        obs, _, _, _, info = env.step(policy.predict(obs)[0])
+        series.append(
+            balanced_throughputs(
+                scenario, info["link_throughputs_mbps"], info["fap_throughputs_mbps"]
+            )
+        )
+    return {k: float(np.mean([x[k] for x in series[-20:]])) for k in series[-1]}
+
+
+def test_asymmetric_reaches_the_oracle_cell_and_flies_like_the_env(
+    tmp_path, sitl_factory, oracle_asymmetric
+):
+    """Through the SITL (its own process, its own radio), a policy heading for the oracle cell
+    ends within 50 m of it, and every balanced node's last-20 s throughput is within 10 % of what
+    the same policy gets in the training env: the daemon flies what training flew.
+
+    The issue's 90 %-of-oracle throughput bar is checked with the shipped DQN
+    (``test_demo_with_the_shipped_policy``): flown straight in from the start, the Backhaul
+    link's Minstrel-HT stays locked at MCS 1 (11.3 of the settled 17 Mbit/s) in the env and the
+    SITL alike (docs/radio.md, "A lock-in both show"), so this stand-in cannot reach it."""
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0)
+    policy = TowardsPolicy(scenario, oracle_asymmetric.cell_m)
+    daemon = DaemonThread(scenario, policy, sitl.endpoints(), tmp_path / "log", duration_s=70)
+    reason = daemon.join(timeout_s=60)
+    assert reason.startswith("flew 70 decisions"), reason
+    flight = load_flight(daemon.record_path)
+    summary = summarize(flight, oracle_asymmetric.as_dict())
+    assert summary["distance_to_oracle_cell_m"] <= 50.0, summary
+    env = _env_flight(scenario, TowardsPolicy(scenario, oracle_asymmetric.cell_m), 70)
+    for node, value in summary["last20s_throughput_mbps"].items():
+        assert abs(value - env[node]) <= 0.1 * env[node], (node, value, env, summary)
+    decisions = flight["decisions"]
+    # decisions one interval apart on the vehicles' clock, every one sent, inference fast
+    t = np.array([d["t_s"] for d in decisions])
+    assert np.allclose(np.diff(t), 1.0)
+    assert all(d["sent"] for d in decisions)
+    assert max(d["inference_ms"] for d in decisions) < 10.0
+    # the SITL's radio arrived for (nearly) every interval, as the env's observation needs
+    assert sum(d["metrics_stale"] for d in decisions) <= 2
+    assert flight["end"]["decisions"] == 70
+
+
+def test_takeoff_then_pilot_takeover_and_back(tmp_path, sitl_factory, oracle_asymmetric):
+    """From the pad: GUIDED, arm, take-off; then a pilot switches to LOITER: the daemon stops
+    sending setpoints and says so; back in GUIDED it resumes."""
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0, airborne=False)
+    policy = TowardsPolicy(scenario, (0.0, 0.0))  # keeps moving: a stop is visible
+    daemon = DaemonThread(scenario, policy, sitl.endpoints(), tmp_path / "log")
+    try:
+        daemon.wait_for(lambda: len(daemon.decisions()) >= 3, 60, "three decisions")
+        starts = [e["detail"] for e in daemon.events("command") + daemon.events("takeoff")]
+        assert any("GUIDED" in s for s in starts) and any("arm" in s for s in starts)
+        assert daemon.events("takeoff") and daemon.events("airborne")
+        first = daemon.decisions()[0]
+        assert first["positions_m"]["fgw"][2] >= 0.9 * scenario.venue.altitude_m
+        pilot = _pilot(sitl.port(0))
+        _set_mode(pilot, LOITER)
+        daemon.wait_for(lambda: daemon.events("pilot_takeover"), 10, "the takeover event")
+        n_at_takeover = len(daemon.decisions())
+        time.sleep(1.5)  # 15 simulated seconds under the pilot
+        assert len(daemon.decisions()) <= n_at_takeover + 1  # one may have been in flight
+        assert daemon.service.phase.value == "pilot has control"
+        _set_mode(pilot, GUIDED)
+        daemon.wait_for(
+            lambda: len(daemon.decisions()) >= n_at_takeover + 3,
+            20,
+            "decisions after the pilot gave the FGW back",
+        )
+        assert [e for e in daemon.events("resumed") if "GUIDED" in e["detail"]]
+        pilot.close()
+    finally:
+        daemon.stop()
+    assert daemon.lines()[-1]["type"] == "end"
+
+
+def test_sitl_killed_and_restarted(tmp_path, sitl_factory, oracle_asymmetric):
+    """The SITL dies mid-flight: the daemon reports the loss, reconnects with backoff when the
+    vehicles are back and carries on deciding."""
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0)
+    policy = TowardsPolicy(scenario, oracle_asymmetric.cell_m)
+    daemon = DaemonThread(scenario, policy, sitl.endpoints(), tmp_path / "log")
+    try:
+        daemon.wait_for(lambda: len(daemon.decisions()) >= 5, 40, "five decisions")
+        sitl.kill()
+        daemon.wait_for(lambda: daemon.events("vehicle_lost"), 10, "the loss")
+        n_lost = len(daemon.decisions())
+        time.sleep(2.0)
+        assert len(daemon.decisions()) <= n_lost + 1
+        assert daemon.service.phase.value == "holding"
+        sitl.start()
+        daemon.wait_for(lambda: len(daemon.events("reconnected")) >= 2, 30, "reconnection")
+        daemon.wait_for(
+            lambda: len(daemon.decisions()) >= n_lost + 5, 30, "decisions after the restart"
+        )
+    finally:
+        daemon.stop()
+    events = [e["event"] for e in daemon.events()]
+    assert events.index("vehicle_lost") < events.index("reconnected")
+    assert "resumed" in events[events.index("reconnected") :]
+    after = daemon.decisions()[-1]
+    assert after["sent"]
+
+
+def test_silent_fap_holds_then_resumes(tmp_path, sitl_factory, oracle_asymmetric):
+    """A FAP falls silent: the FGW is told to hold where it is, no decision is made while the
+    FAP is missing, and the daemon resumes once it is heard again."""
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=5.0)
+    relay = UdpRelay(sitl.port(1))
+    policy = TowardsPolicy(scenario, oracle_asymmetric.cell_m)
+    endpoints = [f"udpout:127.0.0.1:{sitl.port(0)}", f"udpout:127.0.0.1:{relay.port}"]
+    daemon = DaemonThread(scenario, policy, endpoints, tmp_path / "log")
+    try:
+        daemon.wait_for(lambda: len(daemon.decisions()) >= 3, 40, "three decisions")
+        relay.muted.set()
+        daemon.wait_for(lambda: daemon.events("hold"), 10, "the hold")
+        lost = daemon.events("vehicle_lost")
+        assert lost and "fap" in lost[0]["detail"]
+        n_hold = len(daemon.decisions())
+        time.sleep(2.0)
+        assert len(daemon.decisions()) <= n_hold + 1
+        relay.muted.clear()
+        daemon.wait_for(
+            lambda: daemon.events("resumed") and len(daemon.decisions()) >= n_hold + 3,
+            30,
+            "decisions after the FAP is back",
+        )
+    finally:
+        daemon.stop()
+        relay.close()
+    hold = daemon.events("hold")[0]
+    assert "hold at" in hold["detail"]
+
+
+@pytest.mark.skipif(
+    not (ROOT / "fgw_service" / "policies" / "asymmetric.zip").is_file(),
+    reason="the shipped asymmetric policy is not in the package yet (trained separately)",
+)
+def test_demo_with_the_shipped_policy(tmp_path):
+    """``fgw-service demo`` end to end with the shipped DQN: within 50 m of the oracle cell and
+    at least 90 % of its minimum throughput, in under two minutes."""
+    out = tmp_path / "demo"
+    t0 = time.monotonic()
+    proc = subprocess.run(
+        [sys.executable, "-m", "fgw_service", "demo", "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=170,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    wall = time.monotonic() - t0
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["distance_to_oracle_cell_m"] <= 50.0, summary
+    assert summary["last20s_min_throughput_mbps"] >= 0.9 * summary["oracle_min_throughput_mbps"]
+    assert wall < 120.0
+
+
+def test_demo_command_writes_record_figures_and_summary(tmp_path, tiny_policy):
+    """``fgw-service demo --policy`` runs the SITL subprocess and the daemon, and leaves the
+    record, both figures and summary.json with the headline figures."""
+    out = tmp_path / "demo"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fgw_service",
+            "demo",
+            "--policy",
+            str(tiny_policy),
+            "--out",
+            str(out),
+            "--duration",
+            "25",
+            "--speedup",
+            "10",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["decisions"] == 25
+    assert summary["oracle_min_throughput_mbps"] > 0
+    assert summary["last20s_min_throughput_mbps"] >= 0
+    for name in ("flight.jsonl", "trajectory.png", "throughput.png", "service.log"):
+        assert (out / name).stat().st_size > 0, name
+    assert "last-20 s minimum throughput" in proc.stdout
+    assert proc.stdout.count("| links") == 25  # the live view: one line per decision
+    # and the report command redraws from the record alone
+    rep = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fgw_service",
+            "report",
+            str(out / "flight.jsonl"),
+            "--out",
+            str(tmp_path / "report"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert rep.returncode == 0, rep.stderr
+    assert (tmp_path / "report" / "trajectory.png").stat().st_size > 0
+    again = json.loads((tmp_path / "report" / "summary.json").read_text())
+    assert again["last20s_min_throughput_mbps"] == summary["last20s_min_throughput_mbps"]
+
+
+def test_model_metrics_source_flies_too(tmp_path, sitl_factory, oracle_asymmetric):
+    """With ``--metrics model`` the daemon runs the radio model on the telemetry positions; its
+    throughput agrees with the SITL's published radio (same model, same positions) in
+    distribution: the means over the flight within 15 %."""
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0, log_dir=tmp_path / "sitl")
+    policy = TowardsPolicy(scenario, oracle_asymmetric.cell_m)
+    daemon = DaemonThread(
+        scenario, policy, sitl.endpoints(), tmp_path / "log", duration_s=30, metrics="model"
+    )
+    daemon.join(timeout_s=40)
+    sitl.stop()
+    decisions = daemon.decisions()
+    assert len(decisions) == 30
+    ours = np.array([d["link_throughputs_mbps"] for d in decisions[5:]])
+    rec = [
+        json.loads(x)
+        for x in (tmp_path / "sitl" / "sitl_record.jsonl").read_text().splitlines()
+        if x.strip()
+    ]
+    by_t = {round(r["time_s"]): r for r in rec}
+    theirs = np.array(
+        [
+            [
+                by_t[round(d["t_s"])]["vehicles"][0]["RX_MBPS"],
+                by_t[round(d["t_s"])]["vehicles"][1]["RX_MBPS"],
+            ]
+            for d in decisions[5:]
+        ]
+    )
+    assert np.all(np.abs(ours.mean(axis=0) - theirs.mean(axis=0)) <= 0.15 * theirs.mean(axis=0))
