@@ -428,6 +428,17 @@ class CopterVehicle:
                 return RESULT_FAILED
             self._set_param_value("FENCE_ENABLE", float(p[0]))
             return RESULT_ACCEPTED
+        if command == Cmd.DO_SET_MISSION_CURRENT:
+            seq = int(p[0])
+            if not 1 <= seq < len(self.mission):
+                self.statustext(SEV_WARNING, f"Mission: no item {seq}")
+                return RESULT_FAILED
+            self.mission_current = seq
+            self._auto_item_started = False
+            self._auto_hold_until = None
+            self._auto_done = False
+            self._send_mission_current()
+            return RESULT_ACCEPTED
         if command == Cmd.DO_SET_HOME:
             return self._cmd_set_home(p, frame)
         if command == Cmd.SET_MESSAGE_INTERVAL:
@@ -848,6 +859,12 @@ class CopterVehicle:
             len(self.params.specs),
             idx,
         )
+
+    def _on_timesync(self, msg: Any) -> None:
+        # A request (tc1 == 0) is answered with this vehicle's clock, simulation time in ns,
+        # and the request's ts1 echoed (common.xml TIMESYNC; ArduPilot answers the same way).
+        if int(msg.tc1) == 0:
+            self._send("timesync", int(self.sim_time_s * 1e9), int(msg.ts1))
 
     # ----- FTP: not implemented, answered with a NAK so that clients fall back at once
     def _on_file_transfer_protocol(self, msg: Any) -> None:

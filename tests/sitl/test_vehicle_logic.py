@@ -179,3 +179,13 @@ def test_rtl_from_a_distance_climbs_returns_and_lands():
     assert peak == pytest.approx(15.0, abs=1.0)  # RTL_ALT
     assert not h.v.armed and h.v.landed
     assert abs(h.pos()[1] - h.v.home_enu[1]) < 3.0
+
+
+def test_timesync_answered_with_simulation_time_and_set_mission_current():
+    h = Harness()
+    h.run(2.0)
+    h.send("timesync", 0, 123456789)
+    reply = [m for m in h.sent[0] if m.get_type() == "TIMESYNC"][-1]
+    assert reply.ts1 == 123456789 and reply.tc1 == pytest.approx(2.0e9, abs=1e8)
+    assert h.command(224, 1) == MAV.MAV_RESULT_FAILED  # no mission yet
+    assert any("no item" in t for t in h.texts())
