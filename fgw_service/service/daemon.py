@@ -161,6 +161,7 @@ class Service:
         self.refusals = 0
         self.inference_ms: list[float] = []
         self._started_wall = clock()
+        self._connect_deadline = clock() + self.cfg.connect_timeout_s
         self._waiting_said = False
 
     # --- control --------------------------------------------------------------------------------
@@ -209,47 +210,20 @@ class Service:
         )
         for link in self.links:
             self._open(link)
-        deadline = self._clock() + self.cfg.connect_timeout_s
+        self._connect_deadline = self._clock() + self.cfg.connect_timeout_s
         reason = "stopped"
         try:
             while True:
                 if self._stop_reason is not None:
                     reason = self._stop_reason
                     break
-                busy = self._pump()
-                if self.phase is Phase.CONNECTING:
-                    if all(lv.alive for lv in self._live):
-                        self._event(
-                            "connected",
-                            ", ".join(
-                                f"{n} sysid {ln.state.sysid} in {ln.state.mode_name}"
-                                for n, ln in zip(self.names, self.links, strict=True)
-                            ),
-                        )
-                        self._set_phase(Phase.STARTING)
-                    elif self._clock() > deadline:
-                        missing = [
-                            n for n, lv in zip(self.names, self._live, strict=True) if not lv.alive
-                        ]
-                        reason = (
-                            f"no heartbeat, home and position from {', '.join(missing)} "
-                            f"within {self.cfg.connect_timeout_s:g} s"
-                        )
-                        self._event("connect_failed", reason, logging.ERROR)
-                        break
-                elif self.phase in (Phase.STARTING, Phase.WAITING_OPERATOR):
-                    self._starting()
-                elif self.phase is Phase.FLYING:
-                    if not self._authority_ok():
-                        pass
-                    elif self._decide_if_due():
-                        busy = True
-                        if max_decisions is not None and self.decisions >= max_decisions:
-                            reason = f"flew {self.decisions} decisions ({duration_s:g} s)"
-                            break
-                elif self.phase is Phase.PILOT:
-                    if self.links[0].state.guided_and_armed:
-                        self._resume("the FGW is armed and in GUIDED again")
+                busy, ended = self.step()
+                if ended is not None:
+                    reason = ended
+                    break
+                if max_decisions is not None and self.decisions >= max_decisions:
+                    reason = f"flew {self.decisions} decisions ({duration_s:g} s)"
+                    break
                 if not busy:
                     self._sleep(0.002)
         except KeyboardInterrupt:
@@ -257,6 +231,38 @@ class Service:
         finally:
             self._shutdown(reason)
         return reason
+
+    def step(self) -> tuple[bool, str | None]:
+        """One pass of the loop: read every vehicle, then act on the phase. Returns whether
+        anything happened (else the loop idles a moment) and, when the run must end, why."""
+        busy = self._pump()
+        if self.phase is Phase.CONNECTING:
+            if all(lv.alive for lv in self._live):
+                self._event(
+                    "connected",
+                    ", ".join(
+                        f"{n} sysid {ln.state.sysid} in {ln.state.mode_name}"
+                        for n, ln in zip(self.names, self.links, strict=True)
+                    ),
+                )
+                self._set_phase(Phase.STARTING)
+            elif self._clock() > self._connect_deadline:
+                missing = [n for n, lv in zip(self.names, self._live, strict=True) if not lv.alive]
+                reason = (
+                    f"no heartbeat, home and position from {', '.join(missing)} "
+                    f"within {self.cfg.connect_timeout_s:g} s"
+                )
+                self._event("connect_failed", reason, logging.ERROR)
+                return busy, reason
+        elif self.phase in (Phase.STARTING, Phase.WAITING_OPERATOR):
+            self._starting()
+        elif self.phase is Phase.FLYING:
+            if self._authority_ok() and self._decide_if_due():
+                busy = True
+        elif self.phase is Phase.PILOT:
+            if self.links[0].state.guided_and_armed:
+                self._resume("the FGW is armed and in GUIDED again")
+        return busy, None
 
     def _warm_up_policy(self) -> None:
         """One throw-away inference so the first real one is not torch's slow first call."""

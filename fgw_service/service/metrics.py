@@ -195,6 +195,8 @@ def parse_proc_net_wireless(text: str) -> dict[str, tuple[float, float | None]]:
             continue
         if level > 0:  # some drivers report an unsigned byte: 256 - |dBm|
             level -= 256.0
+        if noise > 0:
+            noise -= 256.0
         noise_dbm: float | None = noise if -200.0 < noise < 0 else None
         out[name.strip()] = (level, noise_dbm)
     return out
