@@ -122,7 +122,7 @@ JOBS: tuple[Job, ...] = (
          "--fgw=250,250;300,300;350,350;400,400;450,450;500,500;550,550;600,600",
          "--warmupS=2", "--seconds=10"),
         "asymmetric chain Backhaul (0,0) 16.0206 dBm -> FGW (diagonal) 20 dBm -> FAP (1000,1000)"),
-    Job("speed", ("--mode=speed", "--distances=50,300,800", "--seconds=20",
+    Job("speed", ("--mode=speed", "--distances=50,300,800,1500", "--seconds=20",
                   "--txPowerDbm=20", "--friisFrequencyHz=2.412e9", "--minRssiDbm=none"),
         "ns-3 speed: link-seconds per wall-second, busy short link and long links", stdout=True),
 )
@@ -146,10 +146,14 @@ def run_job(binary: Path, job: Job, out_dir: Path) -> float:
     rel_out = os.path.relpath(out, REPO)
     cmd = [rel_binary, *job.args]
     start = time.monotonic()
+    load_before = " ".join(f"{x:.2f}" for x in os.getloadavg())
     if job.stdout:
         result = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True)
         tmp = out.with_suffix(out.suffix + ".tmp")
-        tmp.write_text(f"# command: {' '.join(cmd)}\n# {job.what}\n{result.stdout}")
+        load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+        tmp.write_text(f"# command: {' '.join(cmd)}\n# {job.what}\n"
+                       f"# load average before/after (1, 5, 15 min): {load_before} / {load}; "
+                       f"{os.cpu_count()} CPUs\n{result.stdout}")
         tmp.replace(out)
     else:
         tmp_rel = rel_out + ".tmp"

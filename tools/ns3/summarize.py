@@ -56,24 +56,18 @@ def curve_table(data: Path) -> str:
 
 
 def time_to_fraction(rows: list[dict[str, str]], at_s: float, fraction: float) -> float:
-    """Seconds after the step until a bin first reaches ``fraction`` of the final level.
+    """Seconds from the step to the first bin at or above ``fraction`` of the new level.
 
-    The final level is the mean of the last 3 s; for a degradation the criterion is the first
-    bin at or below ``final / fraction`` (within 10 % of the new, lower level).
+    The new level is the mean of the last 3 s. One rule for both directions: after a
+    degradation ns-3's throughput first collapses (missed BlockAcks at the old rate) and this is
+    the time it takes to recover to 90 % of the new, lower level.
     """
     t = [float(r["t_start_s"]) for r in rows]
     v = [float(r["mbps"]) for r in rows]
-    end = t[-1]
-    final = sum(x for tt, x in zip(t, v, strict=True) if tt >= end - 3.0) / sum(
-        1 for tt in t if tt >= end - 3.0)
-    before = [x for tt, x in zip(t, v, strict=True) if at_s - 3.0 <= tt < at_s]
-    level_before = sum(before) / len(before)
+    tail = [x for tt, x in zip(t, v, strict=True) if tt >= t[-1] - 3.0]
+    final = sum(tail) / len(tail)
     for tt, x in zip(t, v, strict=True):
-        if tt < at_s:
-            continue
-        if final >= level_before and x >= fraction * final:
-            return tt - at_s
-        if final < level_before and x <= final / fraction:
+        if tt >= at_s and x >= fraction * final:
             return tt - at_s
     return math.nan
 

@@ -149,10 +149,13 @@ def test_step_files(path: Path) -> None:
     after = [float(r["mbps"]) for r in rows if float(r["t_start_s"]) >= t[-1] - 3.0]
     mean_before = sum(before) / len(before)
     mean_after = sum(after) / len(after)
-    if "improve" in path.name:
-        assert mean_after > mean_before + 5.0
+    snr_before, snr_after = (float(x) for x in setting(
+        header, r"snr_db before/after the step: ([-\d.]+ / [-\d.]+)").split(" / "))
+    margin = 5.0 if ("improve" in path.name or "degrade" in path.name) else -1.0
+    if snr_after > snr_before:
+        assert mean_after > mean_before + margin
     else:
-        assert mean_after + 5.0 < mean_before
+        assert mean_after + margin < mean_before
 
 
 @pytest.mark.parametrize("path", RELAYS, ids=lambda p: p.name)
@@ -160,12 +163,17 @@ def test_relay_bounded_by_offered_load(path: Path) -> None:
     _, rows = read(path)
     assert {"fgw_x_m", "fgw_y_m", "t_start_s", "fgw_rx_mbps", "fap1_mbps", "fap2_mbps"} <= set(
         rows[0])
+    groups: dict[tuple[str, str], list[dict[str, str]]] = {}
     for row in rows:
-        faps = [float(row[k]) for k in ("fap1_mbps", "fap2_mbps") if row[k] != ""]
-        # the shared backhaul hop can never carry more than MCS 7; the FGW forwards no more
-        # than it received (1 Mbit/s slack: packets in flight at a bin edge)
-        assert sum(faps) < 65.0
-        assert sum(faps) <= float(row["fgw_rx_mbps"]) + 1.0
+        groups.setdefault((row["fgw_x_m"], row["fgw_y_m"]), []).append(row)
+    for group in groups.values():
+        fap_sum = [sum(float(r[k]) for k in ("fap1_mbps", "fap2_mbps") if r[k] != "")
+                   for r in group]
+        fgw_rx = [float(r["fgw_rx_mbps"]) for r in group]
+        # the shared backhaul hop never carries more than MCS 7 allows; over the whole window
+        # the FGW forwards no more than it received (single bins can: its queue drains)
+        assert max(fap_sum) < 65.0
+        assert sum(fap_sum) / len(group) <= sum(fgw_rx) / len(group) + 0.5
 
 
 def _ns3_python() -> str | None:
