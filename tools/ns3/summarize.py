@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 DATA = Path(__file__).resolve().parent.parent.parent / "tests" / "data" / "ns3"
-PROBE_DISTANCES_M = (100.0, 200.0, 350.0, 550.0, 770.0, 920.0, 950.0, 1200.0)
+PROBE_DISTANCES_M = (100.0, 200.0, 350.0, 550.0, 775.0, 925.0, 950.0, 1200.0, 1600.0)
 
 
 def read(path: Path) -> tuple[list[str], list[dict[str, str]]]:
