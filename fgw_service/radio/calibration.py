@@ -105,9 +105,13 @@ def tolerance_mbps(ns3_mbps: float) -> float:
     return max(REL_TOL * ns3_mbps, ABS_TOL_MBPS)
 
 
-#: An ns-3 point whose slowest measured second is below this fraction of its fastest is a
-#: stall of the ns-3 run (seconds with nothing delivered), which the model does not reproduce.
+#: An ns-3 point whose slowest measured second is below this fraction of its fastest, or whose
+#: mean is below this fraction of both neighbours' means, is a stall of the ns-3 run (seconds
+#: with nothing delivered: in ns-3's MaxDelay regime, see docs/radio.md), which the model does
+#: not reproduce.
 STALL_FRACTION = 0.5
+#: The edge of coverage: the last distance where ns-3 delivers at least this, Mbit/s.
+COVERAGE_MBPS = 1.0
 
 
 @dataclass(frozen=True)
@@ -175,14 +179,20 @@ class CurveAgreement:
 def compare_curve(ref: Reference, seconds: int = 10, warmup_s: int = 2, seed: int = 1,
                   runs: int = 5, extra_runs: int = 40,
                   max_distance_m: float | None = None) -> CurveAgreement:
-    """Run the model over the reference's distances (up to the edge of coverage + one step)."""
+    """Run the model over the reference's distances, 25 m to the edge of coverage."""
     dist = [r["distance_m"] for r in ref.rows]
     ns3 = [r["mean_mbps"] for r in ref.rows]
-    stall = [r.get("max_mbps", 0.0) > 0 and r.get("min_mbps", 0.0) < STALL_FRACTION
-             * r.get("max_mbps", 0.0) for r in ref.rows]
-    # Up to the edge of coverage: the last distance where ns-3 carries traffic, plus one more.
-    alive = [i for i, v in enumerate(ns3) if v > 0.0]
-    last = min(len(dist) - 1, (alive[-1] + 1) if alive else 0)
+    stall = []
+    for i, r in enumerate(ref.rows):
+        lo, hi = r.get("min_mbps", 0.0), r.get("max_mbps", 0.0)
+        within_run = hi > 0 and lo < STALL_FRACTION * hi
+        # A whole run stalled: far below both neighbours, which do carry traffic.
+        nb = [ns3[j] for j in (i - 1, i + 1) if 0 <= j < len(ns3)]
+        whole_run = len(nb) == 2 and min(nb) >= 1.0 and ns3[i] < STALL_FRACTION * min(nb)
+        stall.append(within_run or whole_run)
+    # Up to the edge of coverage: the last distance where ns-3 delivers at least COVERAGE_MBPS.
+    alive = [i for i, v in enumerate(ns3) if v >= COVERAGE_MBPS]
+    last = alive[-1] if alive else 0
     keep = [i for i in range(last + 1) if max_distance_m is None or dist[i] <= max_distance_m]
     dist = [dist[i] for i in keep]
     ns3 = [ns3[i] for i in keep]
@@ -223,44 +233,82 @@ def _step_args(ref: Reference) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class StepAgreement:
-    """Model vs ns-3 time to 90 % of the new level after a step."""
+    """Model vs ns-3 after a distance step.
+
+    Times are per run (each run against its own new level: a run that locks into a lower MCS
+    has its own level), averaged over the runs, and floored at one bin. ``*_levels_mbps`` are
+    the per-run new levels (mean of the last 5 s).
+    """
 
     name: str
     ns3_time_s: float
     model_time_s: float
-    ns3_level_mbps: float
-    model_level_mbps: float
+    ns3_levels_mbps: list[float]
+    model_levels_mbps: list[float]
+
+    @property
+    def ns3_level_mbps(self) -> float:
+        """Mean new level over ns-3's runs."""
+        return float(np.mean(self.ns3_levels_mbps))
+
+    @property
+    def model_level_mbps(self) -> float:
+        """Mean new level over the model's runs."""
+        return float(np.mean(self.model_levels_mbps))
 
     @property
     def ratio(self) -> float:
-        """Model time over ns-3 time (both floored at one bin)."""
+        """Model time over ns-3 time."""
         return self.model_time_s / self.ns3_time_s
 
     @property
     def ok(self) -> bool:
         """Within the factor of 1.5 either way."""
         r = self.ratio
-        return 1.0 / STEP_TIME_FACTOR <= r <= STEP_TIME_FACTOR
+        return 1.0 / STEP_TIME_FACTOR - 1e-9 <= r <= STEP_TIME_FACTOR + 1e-9
+
+    @property
+    def levels_ok(self) -> bool:
+        """Mean levels within the static tolerance, or every ns-3 run's level is one the model
+        also reaches (Minstrel-HT may lock into a lower MCS after a step; see docs/radio.md)."""
+        tol = tolerance_mbps(self.ns3_level_mbps)
+        if abs(self.model_level_mbps - self.ns3_level_mbps) <= tol:
+            return True
+        return all(any(abs(m - n) <= tolerance_mbps(n) for m in self.model_levels_mbps)
+                   for n in self.ns3_levels_mbps)
 
 
-def compare_step(ref: Reference, runs: int = 5, seed: int = 1) -> StepAgreement:
-    """Run the reference's step in the model (``runs`` seeds averaged, as ns-3's runs)."""
+def _run_time_and_level(rows: list[tuple[float, float]], at_s: float, bin_s: float
+                        ) -> tuple[float, float]:
+    t_end = rows[-1][0]
+    level = float(np.mean([v for t, v in rows if t >= t_end - 5 + 1e-9]))
+    return max(time_to_fraction(rows, at_s), bin_s), level
+
+
+def compare_step(ref: Reference, runs: int = 10, seed: int = 1) -> StepAgreement:
+    """Run the reference's step in the model (``runs`` seeds) and compare per-run times."""
     a = _step_args(ref)
     bin_s = a.get("bin_s", 0.1)
-    rows_ns3 = [(r["t_start_s"], r["mbps"]) for r in ref.rows]
-    acc = None
+    run_keys = sorted(k for k in ref.rows[0] if k.startswith("mbps_run"))
+    if not run_keys:
+        run_keys = ["mbps"]
+    ns3_t, ns3_l = [], []
+    for key in run_keys:
+        t, lv = _run_time_and_level([(r["t_start_s"], r[key]) for r in ref.rows], a["at_s"],
+                                    bin_s)
+        ns3_t.append(t)
+        ns3_l.append(lv)
+    mod_t, mod_l = [], []
     for k in range(runs):
         rows = step(ref.params, a["from_m"], a["to_m"], a["at_s"], a["seconds"], bin_s,
                     rate_manager=ref.rate_manager, error_model=ref.error_model, seed=seed + k)
-        vals = np.array([v for _, v in rows])
-        acc = vals if acc is None else acc + vals
-    assert acc is not None
-    mean_rows = [(t, float(v)) for (t, _), v in zip(rows, acc / runs, strict=True)]
-    t_ns3 = max(time_to_fraction(rows_ns3, a["at_s"]), bin_s)
-    t_model = max(time_to_fraction(mean_rows, a["at_s"]), bin_s)
-    lvl_ns3 = float(np.mean([v for t, v in rows_ns3 if t >= rows_ns3[-1][0] - 5 + 1e-9]))
-    lvl_mod = float(np.mean([v for t, v in mean_rows if t >= mean_rows[-1][0] - 5 + 1e-9]))
-    return StepAgreement(ref.path.stem, t_ns3, t_model, lvl_ns3, lvl_mod)
+        t, lv = _run_time_and_level(rows, a["at_s"], bin_s)
+        mod_t.append(t)
+        mod_l.append(lv)
+    finite_n = [x for x in ns3_t if np.isfinite(x)] or [float("inf")]
+    finite_m = [x for x in mod_t if np.isfinite(x)] or [float("inf")]
+    return StepAgreement(ref.path.stem, float(np.mean(finite_n)), float(np.mean(finite_m)),
+                         ns3_l, mod_l)
 
 
 def markdown_table(directory: Path) -> str:
