@@ -8,8 +8,9 @@ floats in SI units and the venue frame, and a handful of typed commands.
 Frames: positions arrive as LOCAL_POSITION_NED about the autopilot's local origin. The origin's
 place in the venue comes from HOME_POSITION, which carries home both geodetically and in the
 local frame: ``venue_enu = ned_to_enu(local) + offset`` with ``offset = enu(home_geodetic) -
-ned_to_enu(home_local)``. Setpoints go back the same way (:mod:`fgw_service.flight.frames` does
-every conversion).
+ned_to_enu(home_local)``. Until HOME_POSITION arrives, a LOCAL_POSITION_NED and a
+GLOBAL_POSITION_INT stamped with the same ``time_boot_ms`` give the same offset. Setpoints go back
+the same way (:mod:`fgw_service.flight.frames` does every conversion).
 """
 
 from __future__ import annotations
@@ -192,6 +193,9 @@ class VehicleLink:
         self.state = VehicleState()
         self._last_sent_heartbeat = -math.inf
         self.opened_at_s: float | None = None
+        self._local_at: tuple[int, np.ndarray] | None = None
+        self._global_at: tuple[int, np.ndarray] | None = None
+        self._origin_source: str | None = None
 
     # --- connection ---------------------------------------------------------------------------
     @property
@@ -212,6 +216,8 @@ class VehicleLink:
             conn.setup_signing(self.signing_key, sign_outgoing=True, allow_unsigned_callback=None)
         self._conn = conn
         self.state = VehicleState()
+        self._local_at = self._global_at = None
+        self._origin_source = None
         self.opened_at_s = self._clock()
         self._last_sent_heartbeat = -math.inf
         self.send_heartbeat_if_due()
@@ -284,6 +290,8 @@ class VehicleLink:
         elif mtype == "LOCAL_POSITION_NED":
             s.local_ned_m = np.array([msg.x, msg.y, msg.z], dtype=float)
             self._set_time(msg.time_boot_ms)
+            self._local_at = (int(msg.time_boot_ms), s.local_ned_m)
+            self._origin_from_pair()
             if s.origin_offset_m is not None:
                 s.position_m = ned_to_enu(s.local_ned_m) + s.origin_offset_m
                 s.last_position_wall_s = now
@@ -295,6 +303,11 @@ class VehicleLink:
             s.origin_offset_m = np.asarray(home_enu, dtype=float) - ned_to_enu(
                 np.array([msg.x, msg.y, msg.z], dtype=float)
             )
+            self._origin_source = "home"
+        elif mtype == "GLOBAL_POSITION_INT":
+            enu = self.geo.geodetic_to_enu(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt * 1e-3)
+            self._global_at = (int(msg.time_boot_ms), np.asarray(enu, dtype=float))
+            self._origin_from_pair()
         elif mtype == "SYSTEM_TIME":
             self._set_time(msg.time_boot_ms)
         elif mtype == "EXTENDED_SYS_STATE":
@@ -309,6 +322,19 @@ class VehicleLink:
             log.info("%s says: %s", self.name, text.rstrip("\x00"))
         elif mtype == "COMMAND_ACK":
             s.acks[int(msg.command)] = int(msg.result)
+
+    def _origin_from_pair(self) -> None:
+        """Place the local frame from a LOCAL_POSITION_NED and a GLOBAL_POSITION_INT of the same
+        instant, until HOME_POSITION (which says it directly) arrives."""
+        if self._origin_source == "home" or self._local_at is None or self._global_at is None:
+            return
+        if self._local_at[0] != self._global_at[0]:
+            return
+        offset = self._global_at[1] - ned_to_enu(self._local_at[1])
+        if self.state.origin_offset_m is None:
+            log.info("%s: local origin from GLOBAL_POSITION_INT (no HOME_POSITION yet)", self.name)
+        self.state.origin_offset_m = offset
+        self._origin_source = "global"
 
     def _set_time(self, time_boot_ms: int) -> None:
         self.state.time_boot_s = time_boot_ms * 1e-3
@@ -325,9 +351,11 @@ class VehicleLink:
 
     def request_streams(self, position_rate_hz: float) -> None:
         """Ask for what the daemon needs: local position (and the clock in it) at
-        ``position_rate_hz``, landed state and SYSTEM_TIME at 1 Hz, HOME_POSITION once."""
+        ``position_rate_hz``; the global position (a second way to place the local frame),
+        landed state and SYSTEM_TIME at 1 Hz; HOME_POSITION once."""
         for msg_id, rate in (
             (_MSG_LOCAL_POSITION_NED, position_rate_hz),
+            (_MSG_GLOBAL_POSITION_INT, 1.0),
             (_MSG_EXTENDED_SYS_STATE, 1.0),
             (_MSG_SYSTEM_TIME, 1.0),
         ):

@@ -88,10 +88,11 @@ class SitlProcess:
         airborne: bool = True,
         extra: list[str] | None = None,
         log_dir: Path | None = None,
+        base_port: int | None = None,
     ) -> None:
         self.config, self.n, self.speedup = config, n, speedup
         self.airborne, self.extra, self.log_dir = airborne, extra, log_dir
-        self.base_port = free_base_port(n)
+        self.base_port = base_port or free_base_port(n)
         self.proc = None
         self.start()
 

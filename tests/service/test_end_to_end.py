@@ -7,11 +7,13 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from pymavlink import mavutil
 
+from fgw_service.service.demo import free_base_port
 from fgw_service.service.report import load_flight, summarize
 from tests.service.conftest import (
     ROOT,
@@ -310,3 +312,83 @@ def test_model_metrics_source_flies_too(tmp_path, sitl_factory, oracle_asymmetri
         ]
     )
     assert np.all(np.abs(ours.mean(axis=0) - theirs.mean(axis=0)) <= 0.15 * theirs.mean(axis=0))
+
+
+def _run_cmd(config: Path, policy: Path, log: Path, env_extra: dict[str, str]) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fgw_service",
+            "run",
+            str(config),
+            "--policy",
+            str(policy),
+            "--log",
+            str(log),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT), **env_extra},
+    )
+
+
+def test_run_command_signed_then_sigterm_holds_and_exits_cleanly(
+    tmp_path, sitl_factory, tiny_policy
+):
+    """``fgw-service run`` as its own process, MAVLink 2 signing on both sides (the key from an
+    environment variable named in the config): it flies; SIGTERM makes it hold the FGW, write
+    the end of the record and exit with status 0."""
+    base = free_base_port(2)
+    endpoints = [f"udpout:127.0.0.1:{base + 10 * i}" for i in range(2)]
+    _, path = scenario_with(
+        "asymmetric", tmp_path, signing_key_env="FGW_TEST_KEY", endpoints=endpoints
+    )
+    os.environ["FGW_TEST_KEY"] = "correct horse battery staple"
+    try:
+        sitl_factory(path, 2, speedup=5.0, base_port=base)  # reads the same service block
+        proc = _run_cmd(path, tiny_policy, tmp_path / "log", {})
+        record = tmp_path / "log" / "flight.jsonl"
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            if record.exists() and record.read_text().count('"type":"decision"') >= 3:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()[1][-2000:]
+        proc.send_signal(15)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        del os.environ["FGW_TEST_KEY"]
+    assert proc.returncode == 0, err[-2000:]
+    assert "signal SIGTERM" in out
+    lines = [json.loads(x) for x in record.read_text().splitlines()]
+    events = [x["event"] for x in lines if x["type"] == "event"]
+    assert events[-2:] == ["hold", "stop"] and lines[-1]["type"] == "end"
+    assert lines[-1]["reason"] == "signal SIGTERM"
+
+
+def test_wrong_signing_key_never_connects(tmp_path, sitl_factory, tiny_policy):
+    """With signing on, the daemon ignores a vehicle whose packets it cannot verify, and ends
+    after the connect timeout with one line and status 1."""
+    _, sitl_cfg = scenario_with("asymmetric", tmp_path, signing_key_env="FGW_SITL_KEY")
+    os.environ["FGW_SITL_KEY"] = "the vehicle's key"
+    try:
+        sitl = sitl_factory(sitl_cfg, 2, speedup=5.0)
+    finally:
+        del os.environ["FGW_SITL_KEY"]
+    daemon_dir = tmp_path / "daemon"
+    daemon_dir.mkdir()
+    _, path = scenario_with(
+        "asymmetric",
+        daemon_dir,
+        signing_key_env="FGW_DAEMON_KEY",
+        endpoints=sitl.endpoints(),
+        connect_timeout_s=3.0,
+    )
+    proc = _run_cmd(path, tiny_policy, tmp_path / "log", {"FGW_DAEMON_KEY": "another key"})
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, (out, err)
+    assert "no heartbeat, home and position from fgw, fap within 3 s" in out
