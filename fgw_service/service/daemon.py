@@ -136,6 +136,14 @@ class Service:
         self.builder = ObservationBuilder.for_scenario(s)
         self.shim = ActionShim.for_scenario(s)
         self.fence = Geofence.for_scenario(s)
+        space = getattr(policy, "observation_space", None)
+        shape = getattr(space, "shape", None)
+        if shape is not None and tuple(shape) != (self.builder.size,):
+            raise ValueError(
+                f"policy: it observes vectors of shape {tuple(shape)}, scenario {s.name!r} gives "
+                f"{self.builder.size} values ({', '.join(self.builder.names)}): a policy trained "
+                "on another scenario?"
+            )
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
         if not self.fence.min_z_m <= self.altitude_m <= self.fence.max_z_m:
             raise ValueError(

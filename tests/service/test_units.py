@@ -442,3 +442,13 @@ def test_record_written_by_the_fake_flight_is_json_lines(tmp_path):
         "observation",
     ):
         assert key in d
+
+
+def test_a_policy_for_another_scenario_is_refused_before_connecting(tmp_path, tiny_policy):
+    from fgw_service.policy.train import load_policy
+
+    scenario, _ = scenario_with("two_faps", tmp_path)
+    clock = Clock()
+    links = [FakeLink(n, (0.0, 0.0, 40.0), clock) for n in ("fgw", "fap1", "fap2")]
+    with pytest.raises(ValueError, match="policy: it observes vectors of shape"):
+        Service(scenario, load_policy(tiny_policy), links, FlightRecord(tmp_path / "r.jsonl"))
