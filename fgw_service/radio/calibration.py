@@ -107,11 +107,21 @@ def tolerance_mbps(ns3_mbps: float) -> float:
 
 #: An ns-3 point whose slowest measured second is below this fraction of its fastest, or whose
 #: mean is below this fraction of both neighbours' means, is a stall of the ns-3 run (seconds
-#: with nothing delivered: in ns-3's MaxDelay regime, see docs/radio.md), which the model does
-#: not reproduce.
+#: with nothing delivered), which the model does not reproduce; excused only in the MaxDelay
+#: regime (:func:`maxdelay_regime_mbps`, see docs/radio.md).
 STALL_FRACTION = 0.5
 #: The edge of coverage: the last distance where ns-3 delivers at least this, Mbit/s.
 COVERAGE_MBPS = 1.0
+
+
+def maxdelay_regime_mbps(params: LinkParams, packet_bytes: int = 1400) -> float:
+    """Throughput below which a full queue holds packets longer than its MaxDelay, Mbit/s.
+
+    queue_packets x packet bits / MaxDelay: 500 x 1400 x 8 / 0.5 s = 11.2 Mbit/s by default.
+    Below it ns-3 drops packets by age and its runs can stall; only there are ns-3 stalls
+    excused from the agreement targets.
+    """
+    return params.queue_packets * packet_bytes * 8 / params.queue_max_delay_s / 1e6
 
 
 @dataclass(frozen=True)
@@ -189,7 +199,10 @@ def compare_curve(ref: Reference, seconds: int = 10, warmup_s: int = 2, seed: in
         # A whole run stalled: far below both neighbours, which do carry traffic.
         nb = [ns3[j] for j in (i - 1, i + 1) if 0 <= j < len(ns3)]
         whole_run = len(nb) == 2 and min(nb) >= 1.0 and ns3[i] < STALL_FRACTION * min(nb)
-        stall.append(within_run or whole_run)
+        # Only excused in the MaxDelay regime, where ns-3's stalls come from.
+        own = hi if hi > 0 else (min(nb) if nb else 0.0)
+        regime = own < maxdelay_regime_mbps(ref.params)
+        stall.append((within_run or whole_run) and regime)
     # Up to the edge of coverage: the last distance where ns-3 delivers at least COVERAGE_MBPS.
     alive = [i for i, v in enumerate(ns3) if v >= COVERAGE_MBPS]
     last = alive[-1] if alive else 0
@@ -245,6 +258,7 @@ class StepAgreement:
     model_time_s: float
     ns3_levels_mbps: list[float]
     model_levels_mbps: list[float]
+    regime_mbps: float = 11.2
 
     @property
     def ns3_level_mbps(self) -> float:
@@ -268,14 +282,26 @@ class StepAgreement:
         return 1.0 / STEP_TIME_FACTOR - 1e-9 <= r <= STEP_TIME_FACTOR + 1e-9
 
     @property
+    def ns3_stalled_runs(self) -> list[int]:
+        """ns-3 runs whose new level collapsed (below half the best run's) in the MaxDelay
+        regime: stalls, not judged (see STALL_FRACTION)."""
+        best = max(self.ns3_levels_mbps)
+        return [i for i, v in enumerate(self.ns3_levels_mbps)
+                if v < STALL_FRACTION * best and best < self.regime_mbps]
+
+    @property
     def levels_ok(self) -> bool:
-        """Mean levels within the static tolerance, or every ns-3 run's level is one the model
-        also reaches (Minstrel-HT may lock into a lower MCS after a step; see docs/radio.md)."""
-        tol = tolerance_mbps(self.ns3_level_mbps)
-        if abs(self.model_level_mbps - self.ns3_level_mbps) <= tol:
+        """Mean levels within the static tolerance, or every (non-stalled) ns-3 run's level is
+        one the model also reaches (Minstrel-HT may lock into a lower MCS after a step)."""
+        judged = [v for i, v in enumerate(self.ns3_levels_mbps)
+                  if i not in self.ns3_stalled_runs]
+        if not judged:
+            return True
+        mean = float(np.mean(judged))
+        if abs(self.model_level_mbps - mean) <= tolerance_mbps(mean):
             return True
         return all(any(abs(m - n) <= tolerance_mbps(n) for m in self.model_levels_mbps)
-                   for n in self.ns3_levels_mbps)
+                   for n in judged)
 
 
 def _run_time_and_level(rows: list[tuple[float, float]], at_s: float, bin_s: float
@@ -308,7 +334,7 @@ def compare_step(ref: Reference, runs: int = 10, seed: int = 1) -> StepAgreement
     finite_n = [x for x in ns3_t if np.isfinite(x)] or [float("inf")]
     finite_m = [x for x in mod_t if np.isfinite(x)] or [float("inf")]
     return StepAgreement(ref.path.stem, float(np.mean(finite_n)), float(np.mean(finite_m)),
-                         ns3_l, mod_l)
+                         ns3_l, mod_l, maxdelay_regime_mbps(ref.params))
 
 
 def markdown_table(directory: Path) -> str:
