@@ -125,6 +125,16 @@ def build_service(
         raise
 
 
+def _one_torch_thread() -> None:
+    """Run the policy on one CPU thread: a 64x32 MLP gains nothing from more, and on a busy
+    companion computer (or a shared machine) intra-op threads turn 0.5 ms into 10 ms spikes."""
+    try:
+        import torch
+    except ImportError:  # pragma: no cover - torch comes with stable-baselines3
+        return
+    torch.set_num_threads(1)
+
+
 class RunResult(dict):
     """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, inference times."""
 
@@ -144,6 +154,7 @@ def run_service(
     """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`."""
     log_dir = Path(log_dir)
     setup_logging(log_dir, verbose)
+    _one_torch_thread()
     service = build_service(scenario, policy, endpoints, log_dir, metrics, quiet, stream)
     record = service.record
     previous: dict[int, Any] = {}
