@@ -34,7 +34,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from enum import StrEnum
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -42,7 +42,12 @@ from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import ObservationBuilder
-from fgw_service.policy.rewards import balance_reward, balanced_throughputs, reward_values
+from fgw_service.policy.rewards import (
+    balance_reward,
+    balanced_nodes,
+    balanced_throughputs,
+    reward_values,
+)
 from fgw_service.radio import relay_throughput
 from fgw_service.service.mavlink import GUIDED, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
@@ -73,12 +78,12 @@ class Phase(StrEnum):
     STOPPED = "stopped"
 
 
-class Policy:
+class Policy(Protocol):
     """What the daemon needs of a policy: SB3's ``predict(obs, deterministic=True)``."""
 
     def predict(self, observation: np.ndarray, deterministic: bool = True) -> tuple[Any, Any]:
-        """The action for one observation."""
-        raise NotImplementedError
+        """The action for one observation (and the recurrent state, unused)."""
+        ...
 
 
 class _Liveness:
@@ -112,7 +117,7 @@ class Service:
     def __init__(
         self,
         scenario: Scenario,
-        policy: Any,
+        policy: Policy,
         links: Sequence[VehicleLink],
         record: FlightRecord,
         metrics: str | None = None,
@@ -214,7 +219,7 @@ class Service:
             venue=[self.scenario.venue.width_m, self.scenario.venue.height_m],
             backhaul_m=self.backhaul_m.tolist(),
             links=[[link.source, link.sink] for link in self.scenario.links],
-            balanced_nodes=None,
+            balanced_nodes=balanced_nodes(self.scenario),
         )
         for link in self.links:
             self._open(link)

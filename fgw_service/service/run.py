@@ -176,7 +176,6 @@ def run_service(
         reason=reason,
         decisions=service.decisions,
         refusals=service.refusals,
-        connected=service.decisions > 0 or not reason.startswith("no heartbeat"),
         record=str(log_dir / RECORD_NAME),
         inference_ms_max=max(ms) if ms else None,
     )

@@ -394,3 +394,33 @@ def test_wrong_signing_key_never_connects(tmp_path, sitl_factory, tiny_policy):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, (out, err)
     assert "no heartbeat, home and position from fgw, fap within 3 s" in out
+
+
+def test_a_setpoint_outside_the_geofence_never_reaches_the_sitl(tmp_path, sitl_factory):
+    """Whatever produces a setpoint beyond the fence (here a shim forced to 60 m past the east
+    edge), the daemon refuses it: the SITL's own record shows the FGW hovering where it was."""
+    from fgw_service.policy.actions import MoveOutcome, ShimResult
+
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0, log_dir=tmp_path / "sitl")
+    daemon = DaemonThread(
+        scenario,
+        TowardsPolicy(scenario, (1000.0, 500.0)),
+        sitl.endpoints(),
+        tmp_path / "log",
+        duration_s=15,
+    )
+    daemon.service.shim.apply = lambda a, p: ShimResult((1060.0, 500.0), MoveOutcome.MOVED)
+    daemon.join(timeout_s=40)
+    sitl.stop()
+    decisions = daemon.decisions()
+    assert len(decisions) == 15 and not any(d["sent"] for d in decisions)
+    refused = daemon.events("refused")
+    assert len(refused) == 15 and all("geofence" in e["detail"] for e in refused)
+    rec = [
+        json.loads(x)
+        for x in (tmp_path / "sitl" / "sitl_record.jsonl").read_text().splitlines()
+        if x.strip()
+    ]
+    xs = [r["vehicles"][0]["position_m"][0] for r in rec]
+    assert max(xs) < 501.0 and min(xs) > 499.0  # the FGW never moved towards the refused point
