@@ -1,6 +1,6 @@
 // ns-3 reference harness for fgw-service's radio model.
 //
-// One program, seven modes (--mode=curve|step|relay|speed|facts|per|aggregation); see tools/ns3/README.md.
+// One program, eight modes (--mode=curve|step|relay|sweep|speed|facts|per|aggregation); see tools/ns3/README.md.
 // It builds the link the radio model imitates: 802.11n at 2.4 GHz (channel 1, 20 MHz), ad-hoc MAC,
 // YansWifiChannel with ConstantSpeedPropagationDelay and FriisPropagationLoss, a rate manager
 // (Minstrel-HT by default), an error-rate model (TableBased by default) and a UDP constant-bit-rate
@@ -896,6 +896,109 @@ ModeRelay(const LinkSettings& s,
     return 0;
 }
 
+/// The paper's preliminary study: Backhaul -> FGW and FGW -> FAP as two independent links (one
+/// channel and one UDP flow each), the FGW jumping `step` every `dwellS` seconds from `start`;
+/// the links keep their state (Minstrel-HT, queues, Block Ack) from one position to the next.
+int
+ModeSweep(const LinkSettings& s,
+          Vector backhaul,
+          Vector fap,
+          Vector start,
+          Vector step,
+          int steps,
+          double dwellS,
+          double backhaulTxDbm,
+          int runs,
+          uint32_t firstRun,
+          const std::string& out,
+          const std::string& cmdline)
+{
+    auto dist = [](Vector a, Vector b) { return CalculateDistance(a, b); };
+    LinkSettings sb = s;
+    sb.txPowerDbm = backhaulTxDbm;
+    const double total = steps * dwellS;
+    const int nBins = static_cast<int>(std::lround(total / dwellS));
+    std::vector<std::vector<double>> bh(runs);
+    std::vector<std::vector<double>> fp(runs);
+    for (int k = 0; k < runs; ++k)
+    {
+        RngSeedManager::SetSeed(1);
+        RngSeedManager::SetRun(firstRun + k);
+        RngSeedManager::ResetNextStreamIndex();
+        NodeContainer nodes;
+        nodes.Create(3); // 0 backhaul, 1 fgw, 2 fap
+        AddMobility(nodes, {backhaul, start, fap});
+        InternetStackHelper internet;
+        internet.Install(nodes);
+        NetDeviceContainer l0 =
+            MakeWifi(s, NodeContainer(nodes.Get(0), nodes.Get(1)), {backhaulTxDbm, s.txPowerDbm});
+        NetDeviceContainer l1 =
+            MakeWifi(s, NodeContainer(nodes.Get(1), nodes.Get(2)), {s.txPowerDbm, s.txPowerDbm});
+        Ipv4AddressHelper ipv4;
+        ipv4.SetBase("10.1.1.0", "255.255.255.0");
+        Ipv4InterfaceContainer i0 = ipv4.Assign(l0);
+        ipv4.SetBase("10.1.2.0", "255.255.255.0");
+        Ipv4InterfaceContainer i1 = ipv4.Assign(l1);
+        NeighborCacheHelper neighbors;
+        neighbors.PopulateNeighborCache();
+        Ptr<PacketSink> sinkBh =
+            AddFlow(s, nodes.Get(0), nodes.Get(1), i0.GetAddress(1), 9, 0.0, total + 1);
+        Ptr<PacketSink> sinkFap =
+            AddFlow(s, nodes.Get(1), nodes.Get(2), i1.GetAddress(1), 10, 0.0, total + 1);
+        SampleBins(sinkBh, 0.0, dwellS, nBins, &bh[k]);
+        SampleBins(sinkFap, 0.0, dwellS, nBins, &fp[k]);
+        for (int i = 1; i < steps; ++i)
+        {
+            Vector p(start.x + i * step.x, start.y + i * step.y, start.z + i * step.z);
+            Simulator::Schedule(Seconds(i * dwellS), &SetPosition, nodes.Get(1), p);
+        }
+        Simulator::Stop(Seconds(total + 1e-6));
+        Simulator::Run();
+        Simulator::Destroy();
+        std::cerr << "sweep run " << firstRun + k << " done\n";
+    }
+    std::ofstream f(out);
+    WriteSettingsHeader(f, s, "sweep", cmdline);
+    f << "# backhaul (" << backhaul.x << "," << backhaul.y << ") at " << backhaulTxDbm
+      << " dBm, fap (" << fap.x << "," << fap.y << "), FGW at " << s.txPowerDbm
+      << " dBm from (" << start.x << "," << start.y << ") moving (" << step.x << "," << step.y
+      << ") every " << dwellS << " s (MobilityModel::SetPosition), " << steps
+      << " positions; two independent YansWifiChannels and flows: backhaul->FGW and FGW->FAP,"
+      << " each " << s.offeredMbps << " Mbit/s offered, both starting at t=0\n";
+    f << "# " << runs << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
+      << "); *_mbps = mean over runs of the bytes received in the bin, *_runK = run K;"
+      << " snr_*_db: Friis CalcRxPower minus noise_dbm\n";
+    f << "t_start_s,fgw_x_m,fgw_y_m,d_backhaul_m,d_fap_m,snr_backhaul_db,snr_fap_db,"
+         "backhaul_mbps,fap_mbps";
+    for (int k = 0; k < runs; ++k)
+    {
+        f << ",backhaul_mbps_run" << firstRun + k << ",fap_mbps_run" << firstRun + k;
+    }
+    f << "\n";
+    for (int i = 0; i < nBins; ++i)
+    {
+        Vector p(start.x + i * step.x, start.y + i * step.y, start.z + i * step.z);
+        double mb = 0.0;
+        double mf = 0.0;
+        for (int k = 0; k < runs; ++k)
+        {
+            mb += bh[k][i] / runs;
+            mf += fp[k][i] / runs;
+        }
+        f << std::fixed << std::setprecision(2) << i * dwellS << "," << std::setprecision(1) << p.x
+          << "," << p.y << "," << dist(p, backhaul) << "," << dist(p, fap) << ","
+          << std::setprecision(3) << ComputedSnrDb(sb, dist(p, backhaul)) << ","
+          << ComputedSnrDb(s, dist(p, fap)) << "," << mb << "," << mf;
+        for (int k = 0; k < runs; ++k)
+        {
+            f << "," << bh[k][i] << "," << fp[k][i];
+        }
+        f << "\n";
+    }
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
 int
 ModeSpeed(const LinkSettings& s, const std::vector<double>& distances, double seconds, uint32_t run)
 {
@@ -1000,8 +1103,9 @@ ModeFacts(const LinkSettings& s)
         }
     }
     std::cout << "  mpdu_buffer_size = " << mac->GetMpduBufferSize() << "\n";
-    std::cout << "  short_guard_interval_supported = "
-              << dev->GetHtConfiguration()->GetShortGuardIntervalSupported() << "\n";
+    BooleanValue sgi;
+    dev->GetHtConfiguration()->GetAttribute("ShortGuardIntervalSupported", sgi);
+    std::cout << "  short_guard_interval_supported = " << sgi.Get() << "\n";
     // PPDU durations of a single 1400-byte-payload MPDU and of an ACK / BlockAck, per MCS.
     for (int mcs = 0; mcs <= 7; ++mcs)
     {
@@ -1184,13 +1288,17 @@ main(int argc, char** argv)
     std::string fap1 = "1000,1000";
     std::string fap2 = "1000,0";
     double backhaulTxDbm = std::nan("");
+    std::string sweepStart = "25,25";
+    std::string sweepStep = "25,25";
+    int sweepSteps = 39;
+    double dwellS = 1.0;
     double snrFromDb = -5;
     double snrToDb = 35;
     double snrStepDb = 0.5;
     std::string perSizes = "32,1200,1466";
 
     CommandLine cmd(__FILE__);
-    cmd.AddValue("mode", "curve | step | relay | speed | facts | per | aggregation", mode);
+    cmd.AddValue("mode", "curve | step | relay | sweep | speed | facts | per | aggregation", mode);
     cmd.AddValue("out", "output CSV path (curve, step, relay)", out);
     cmd.AddValue("txPowerDbm", "transmit power (TxPowerStart = TxPowerEnd), dBm", s.txPowerDbm);
     cmd.AddValue("friisFrequencyHz", "FriisPropagationLossModel Frequency, Hz", s.friisFrequencyHz);
@@ -1214,10 +1322,14 @@ main(int argc, char** argv)
     cmd.AddValue("binS", "step: bin width, s", binS);
     cmd.AddValue("distances", "speed: comma-separated distances, m", distances);
     cmd.AddValue("fgw", "relay: FGW positions x,y;x,y;...", fgw);
-    cmd.AddValue("backhaul", "relay: backhaul position x,y", backhaul);
-    cmd.AddValue("fap1", "relay: FAP1 position x,y", fap1);
+    cmd.AddValue("backhaul", "relay/sweep: backhaul position x,y", backhaul);
+    cmd.AddValue("fap1", "relay: FAP1 position x,y (sweep: the FAP)", fap1);
     cmd.AddValue("fap2", "relay: FAP2 position x,y, or none (one FAP: a chain)", fap2);
     cmd.AddValue("backhaulTxPowerDbm", "relay: backhaul tx power (default: txPowerDbm)", backhaulTxDbm);
+    cmd.AddValue("sweepStart", "sweep: first FGW position x,y", sweepStart);
+    cmd.AddValue("sweepStep", "sweep: FGW displacement per dwell x,y", sweepStep);
+    cmd.AddValue("sweepSteps", "sweep: number of FGW positions", sweepSteps);
+    cmd.AddValue("dwellS", "sweep: seconds at each position (and bin width)", dwellS);
     cmd.AddValue("snrFromDb", "per: first SNR, dB", snrFromDb);
     cmd.AddValue("snrToDb", "per: last SNR, dB", snrToDb);
     cmd.AddValue("snrStepDb", "per: SNR step, dB", snrStepDb);
@@ -1259,6 +1371,12 @@ main(int argc, char** argv)
         return ModeRelay(s, positions, ParseXy(backhaul), faps, bh, warmupS, seconds, run, out,
                          cmdline);
     }
+    if (mode == "sweep")
+    {
+        double bh = std::isnan(backhaulTxDbm) ? s.txPowerDbm : backhaulTxDbm;
+        return ModeSweep(s, ParseXy(backhaul), ParseXy(fap1), ParseXy(sweepStart),
+                         ParseXy(sweepStep), sweepSteps, dwellS, bh, runs, run, out, cmdline);
+    }
     if (mode == "speed")
     {
         return ModeSpeed(s, ParseList(distances), seconds, run);
@@ -1275,6 +1393,6 @@ main(int argc, char** argv)
     {
         return ModeAggregation(s, warmupS, seconds, out, cmdline);
     }
-    std::cerr << "--mode must be curve, step, relay, speed, facts, per or aggregation, not " << mode << "\n";
+    std::cerr << "--mode must be curve, step, relay, sweep, speed, facts, per or aggregation, not " << mode << "\n";
     return 2;
 }

@@ -127,6 +127,12 @@ JOBS: tuple[Job, ...] = (
          "--warmupS=2", "--seconds=10"),
         "paper settings: asymmetric chain, Backhaul (0,0) 16.0206 dBm, FGW 20.77 dBm, FAP "
         "(1000,1000); (519.6,180.4) is 550 m / 950 m"),
+    Job("sweep_yans_16dbm_5150_nopd",
+        ("--mode=sweep", "--minRssiDbm=none", "--errorModel=yans", "--backhaul=0,0",
+         "--fap1=1000,1000", "--sweepStart=25,25", "--sweepStep=25,25", "--sweepSteps=39",
+         "--dwellS=1", "--runs=5"),
+        "paper settings: the preliminary sweep, FGW (25,25) -> (975,975) 25 m per second, "
+        "Backhaul->FGW and FGW->FAP links, 5 runs"),
     Job("step_improve_20dbm_2412", ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
                                     "--fromM=900", "--toM=300", "--atS=10", "--seconds=25",
                                     "--binS=0.1", "--runs=5"),

@@ -24,6 +24,7 @@ REPO = DATA.parent.parent.parent
 CURVES = sorted(DATA.glob("curve_*.csv"))
 STEPS = sorted(DATA.glob("step_*.csv"))
 RELAYS = sorted(DATA.glob("relay_*.csv"))
+SWEEPS = sorted(DATA.glob("sweep_*.csv"))
 
 # ns-3's constants (InterferenceHelper: Boltzmann 1.3803e-23 J/K at 290 K; Friis: c = 299792458).
 BOLTZMANN = 1.3803e-23
@@ -64,7 +65,7 @@ def test_expected_files_exist() -> None:
         assert required in names
 
 
-@pytest.mark.parametrize("path", CURVES + STEPS + RELAYS, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", CURVES + STEPS + RELAYS + SWEEPS, ids=lambda p: p.name)
 def test_every_file_records_its_command(path: Path) -> None:
     header, rows = read(path)
     command = setting(header, r"^# command: (.+)$")
@@ -174,6 +175,28 @@ def test_relay_bounded_by_offered_load(path: Path) -> None:
         # the FGW forwards no more than it received (single bins can: its queue drains)
         assert max(fap_sum) < 65.0
         assert sum(fap_sum) / len(group) <= sum(fgw_rx) / len(group) + 0.5
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
+def test_sweep_files(path: Path) -> None:
+    """The FGW moves from the Backhaul towards the FAP: the backhaul link's SNR falls, the FAP
+    link's rises, and so (over the first and last quarter) do their throughputs."""
+    _, rows = read(path)
+    assert list(rows[0])[:9] == ["t_start_s", "fgw_x_m", "fgw_y_m", "d_backhaul_m", "d_fap_m",
+                                 "snr_backhaul_db", "snr_fap_db", "backhaul_mbps", "fap_mbps"]
+    snr_bh = [float(r["snr_backhaul_db"]) for r in rows]
+    snr_fap = [float(r["snr_fap_db"]) for r in rows]
+    assert all(b < a for a, b in zip(snr_bh, snr_bh[1:], strict=False))
+    assert all(b > a for a, b in zip(snr_fap, snr_fap[1:], strict=False))
+    q = len(rows) // 4
+
+    def mean(key: str, part: list[dict[str, str]]) -> float:
+        return sum(float(r[key]) for r in part) / len(part)
+
+    assert mean("backhaul_mbps", rows[:q]) > mean("backhaul_mbps", rows[-q:]) + 10.0
+    assert mean("fap_mbps", rows[-q:]) > mean("fap_mbps", rows[:q]) + 10.0
+    for row in rows:
+        assert 0.0 <= float(row["backhaul_mbps"]) < 65.0 and 0.0 <= float(row["fap_mbps"]) < 65.0
 
 
 def _ns3_python() -> str | None:
