@@ -41,8 +41,8 @@ for m in core network internet applications mobility propagation wifi stats ener
     libs+=("-lns3.44-$m")
 done
 # NS3_LOG_ENABLE / NS3_ASSERT_ENABLE / NS3_BUILD_PROFILE_RELEASE are the wheel's own definitions
-# (lib64/cmake/ns3/ns3Targets.cmake, INTERFACE_COMPILE_DEFINITIONS); other values change the
-# layout of some classes and the program crashes.
+# (lib64/cmake/ns3/ns3Targets.cmake, INTERFACE_COMPILE_DEFINITIONS): headers must see the
+# same definitions as the compiled libraries, or some classes may differ in layout.
 set -x
 "$cxx" -std=c++20 -O2 \
     -DNS3_LOG_ENABLE -DNS3_ASSERT_ENABLE -DNS3_BUILD_PROFILE_RELEASE \
