@@ -44,6 +44,8 @@ def _add_link_flags(p: argparse.ArgumentParser) -> None:
                         "detection (ns-3 ThresholdPreambleDetectionModel default -82)")
     p.add_argument("--rate-manager", choices=RATE_MANAGERS, default="minstrel-ht")
     p.add_argument("--error-model", choices=ERROR_MODELS, default="table")
+    p.add_argument("--constant-mcs", type=int, default=7,
+                   help="MCS of the constant rate manager (default 7)")
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--offered-load-mbps", type=float, default=d.OFFERED_LOAD_MBPS,
                    help="UDP load offered, Mbit/s (default 70)")
@@ -76,7 +78,8 @@ def _run_curve(args: argparse.Namespace) -> int:
     pts = curve(params, distances(args.from_m, args.to_m, args.step_m), seconds=args.seconds,
                 warmup_s=args.warmup_s, rate_manager=args.rate_manager,
                 error_model=args.error_model, seed=args.seed,
-                offered_load_mbps=args.offered_load_mbps, packet_bytes=args.packet_bytes)
+                offered_load_mbps=args.offered_load_mbps, packet_bytes=args.packet_bytes,
+                constant_mcs=args.constant_mcs)
     rows = [{"distance_m": round(p.distance_m, 6), "snr_db": round(p.snr_db, 3),
              "mean_mbps": round(p.mean_mbps, 3), "min_mbps": round(p.min_mbps, 3),
              "max_mbps": round(p.max_mbps, 3)} for p in pts]
@@ -88,7 +91,8 @@ def _run_step(args: argparse.Namespace) -> int:
     params = _params(args)
     rows = step(params, args.from_m, args.to_m, args.at_s, args.seconds, args.bin_s,
                 rate_manager=args.rate_manager, error_model=args.error_model, seed=args.seed,
-                offered_load_mbps=args.offered_load_mbps, packet_bytes=args.packet_bytes)
+                offered_load_mbps=args.offered_load_mbps, packet_bytes=args.packet_bytes,
+                constant_mcs=args.constant_mcs)
     out = [{"t_start_s": round(t, 6), "mbps": round(v, 3)} for t, v in rows]
     _emit(out, ["t_start_s", "mbps"], args.format)
     return 0

@@ -54,6 +54,7 @@ def curve(
     seed: int = 1,
     offered_load_mbps: float = 70.0,
     packet_bytes: int = 1400,
+    constant_mcs: int = 7,
 ) -> list[CurvePoint]:
     """Static throughput per distance (fresh link per distance, seeded ``seed + index``)."""
     if isinstance(seconds, bool) or not isinstance(seconds, int) or seconds < 1:
@@ -63,7 +64,8 @@ def curve(
     points = []
     for i, dist in enumerate(distances_m):
         link = Link(params, rate_manager=rate_manager, error_model=error_model, seed=seed + i,
-                    offered_load_mbps=offered_load_mbps, packet_bytes=packet_bytes)
+                    offered_load_mbps=offered_load_mbps, packet_bytes=packet_bytes,
+                    constant_mcs=constant_mcs)
         if warmup_s:
             link.advance(np.full(warmup_s, dist), 1.0)
         per_s = []
@@ -90,6 +92,7 @@ def step(
     seed: int = 1,
     offered_load_mbps: float = 70.0,
     packet_bytes: int = 1400,
+    constant_mcs: int = 7,
 ) -> list[tuple[float, float]]:
     """Throughput per bin of a link whose distance jumps from ``from_m`` to ``to_m`` at ``at_s``.
 
@@ -110,7 +113,8 @@ def step(
     if not 0 <= at_s <= seconds:
         raise ValueError(f"at_s: must be within 0..seconds ({seconds}), got {at_s}")
     link = Link(params, rate_manager=rate_manager, error_model=error_model, seed=seed,
-                offered_load_mbps=offered_load_mbps, packet_bytes=packet_bytes)
+                offered_load_mbps=offered_load_mbps, packet_bytes=packet_bytes,
+                    constant_mcs=constant_mcs)
     n_bins = int(round(seconds / bin_s))
     rows = []
     for k in range(n_bins):

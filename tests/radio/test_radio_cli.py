@@ -62,3 +62,14 @@ def test_bad_values_raise_value_error_naming_the_flag():
         _run(["radio", "curve", "--tx-power-dbm", "400", "--to-m", "25"])
     with pytest.raises(ValueError, match="at_s"):
         _run(["radio", "step", "--from-m", "1", "--to-m", "2", "--at-s", "9", "--seconds", "2"])
+
+
+def test_constant_manager_mcs_flag():
+    out = _run(["radio", "curve", "--from-m", "25", "--to-m", "25", "--seconds", "1",
+                "--rate-manager", "constant", "--constant-mcs", "3"])
+    row = next(csv.DictReader(io.StringIO(out)))
+    # ns-3's loss-free goodput at MCS 3 (aggregation_constant_mcs.csv): 23.35 Mbit/s.
+    assert float(row["mean_mbps"]) == pytest.approx(23.35, rel=0.01)
+    with pytest.raises(ValueError, match="constant_mcs"):
+        _run(["radio", "curve", "--to-m", "25", "--rate-manager", "constant",
+              "--constant-mcs", "9"])
