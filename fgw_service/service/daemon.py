@@ -286,8 +286,21 @@ class Service:
     def _open(self, link: VehicleLink) -> None:
         try:
             link.open()
-        except OSError as exc:
-            log.warning("%s: cannot open %s: %s", link.name, link.url, exc)
+        except OSError as exc:  # e.g. a TCP endpoint not listening (yet): retry with backoff
+            i = self.links.index(link)
+            lv = self._live[i]
+            lv.backoff_s = min(
+                self.cfg.reconnect_backoff_max_s,
+                max(self.cfg.reconnect_backoff_s, 2 * lv.backoff_s),
+            )
+            lv.next_attempt_at = self._clock() + lv.backoff_s
+            log.warning(
+                "%s: cannot open %s (%s); retrying in %.1f s",
+                link.name,
+                link.url,
+                exc,
+                lv.backoff_s,
+            )
 
     def _pump(self) -> bool:
         """Read every vehicle, keep the connections alive; returns whether anything arrived."""
@@ -295,7 +308,7 @@ class Service:
         got = 0
         for i, (link, lv) in enumerate(zip(self.links, self._live, strict=True)):
             if not link.is_open:
-                if lv.lost_at is not None and now >= lv.next_attempt_at:
+                if now >= lv.next_attempt_at:
                     self._reopen(i)
                 continue
             got += link.poll()

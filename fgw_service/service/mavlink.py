@@ -211,6 +211,8 @@ class VehicleLink:
             source_system=self.source_system,
             source_component=_MAV_COMP_ID_ONBOARD_COMPUTER,
             autoreconnect=False,
+            retries=0,  # one attempt: the daemon's loop retries with backoff, never blocking
+            reconnect_delay=0.1,
         )
         if self.signing_key is not None:
             conn.setup_signing(self.signing_key, sign_outgoing=True, allow_unsigned_callback=None)

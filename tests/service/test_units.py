@@ -452,3 +452,28 @@ def test_a_policy_for_another_scenario_is_refused_before_connecting(tmp_path, ti
     links = [FakeLink(n, (0.0, 0.0, 40.0), clock) for n in ("fgw", "fap1", "fap2")]
     with pytest.raises(ValueError, match="policy: it observes vectors of shape"):
         Service(scenario, load_policy(tiny_policy), links, FlightRecord(tmp_path / "r.jsonl"))
+
+
+def test_a_tcp_endpoint_not_listening_is_retried_without_blocking(tmp_path, caplog):
+    """Opening a TCP endpoint that refuses fails fast and is retried with backoff until the
+    connect timeout, which ends the run with a reason naming the vehicles."""
+    import logging
+    import socket
+    import time as _time
+
+    from fgw_service.flight.frames import GeoFrame
+    from fgw_service.service.mavlink import VehicleLink
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    scenario, _ = scenario_with("asymmetric", tmp_path, connect_timeout_s=2.0)
+    links = [VehicleLink(n, f"tcp:127.0.0.1:{port}", GeoFrame()) for n in ("fgw", "fap")]
+    svc = Service(scenario, ConstantPolicy(4), links, FlightRecord(tmp_path / "r.jsonl"))
+    t0 = _time.monotonic()
+    with caplog.at_level(logging.WARNING, logger="fgw_service.service"):
+        reason = svc.run()
+    assert _time.monotonic() - t0 < 4.0
+    assert reason == "no heartbeat, home and position from fgw, fap within 2 s"
+    attempts = [r for r in caplog.records if "cannot open" in r.getMessage()]
+    assert len(attempts) >= 4  # both vehicles, retried
