@@ -1,5 +1,11 @@
 """The live view: one status line per decision, events on their own lines.
 
+A decision line: the FGW's clock, its flown position, its new setpoint, the action and what the
+shim did with it (``NOT SENT`` when a safety rule refused it), each link's throughput over the
+last interval, the distances to the Backhaul and each FAP, the FAPs' positions, the env's reward
+and the inference time (``stale`` when a link's metrics were missing). The daemon's state shows
+as events: ``[pilot_takeover]``, ``[vehicle_lost]``, ``[hold]``, ``[resumed]`` ...
+
 On a terminal the status line is rewritten in place; into a pipe or file every decision gets
 its own line (so a demo's output can be read afterwards). ``quiet`` silences decisions and
 keeps the events that need a person: pilot takeover, loss, refusals, stop.
@@ -37,10 +43,12 @@ def format_decision(line: dict[str, Any], names: list[str]) -> str:
     r = "  n/a" if reward is None else f"{reward:6.1f}"
     flag = " stale" if line.get("metrics_stale") else ""
     sent = "" if line.get("sent") else " NOT SENT"
+    faps = " ".join(f"{n} ({pos[n][0]:.0f}, {pos[n][1]:.0f})" for n in names[1:] if n in pos)
     return (
         f"t {line['t_s']:6.1f} s | FGW ({fgw[0]:6.1f}, {fgw[1]:6.1f}, {fgw[2]:4.1f}) m -> "
         f"({sp[0]:4.0f}, {sp[1]:4.0f}) {line['action']:<5} {line['move']:<7}{sent} | "
-        f"links {tput} Mbit/s | dist {dist} m | reward {r} | {line['inference_ms']:.1f} ms{flag}"
+        f"links {tput} Mbit/s | dist {dist} m | {faps} | reward {r} | "
+        f"{line['inference_ms']:.1f} ms{flag}"
     )
 
 
