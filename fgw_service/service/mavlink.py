@@ -33,6 +33,10 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil  # noqa: E402
 
+if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported earlier without MAVLINK20
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect(mavutil.current_dialect)
+
 from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu  # noqa: E402
 
 __all__ = [

@@ -477,3 +477,28 @@ def test_a_tcp_endpoint_not_listening_is_retried_without_blocking(tmp_path, capl
     assert reason == "no heartbeat, home and position from fgw, fap within 2 s"
     attempts = [r for r in caplog.records if "cannot open" in r.getMessage()]
     assert len(attempts) >= 4  # both vehicles, retried
+
+
+def test_the_adapter_speaks_mavlink_2_whatever_was_imported_first(tmp_path):
+    """pymavlink imported before the adapter (without MAVLINK20) would speak MAVLink 1; the
+    adapter switches it to 2 (signing and extension fields need it)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os; os.environ.pop('MAVLINK20', None)\n"
+        "from pymavlink import mavutil\n"
+        "assert mavutil.mavlink.WIRE_PROTOCOL_VERSION == '1.0'\n"
+        "import fgw_service.service.mavlink\n"
+        "print(mavutil.mavlink.WIRE_PROTOCOL_VERSION)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=CONFIGS.parent,
+        env={"PATH": "/usr/bin:/bin", "PYTHONPATH": str(CONFIGS.parent)},
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "2.0"
