@@ -274,7 +274,15 @@ class Service:
                 busy = True
         elif self.phase is Phase.PILOT:
             if self.links[0].state.guided_and_armed:
-                self._resume("the FGW is armed and in GUIDED again")
+                if self._airborne():
+                    self._resume("the FGW is armed and in GUIDED again")
+                else:  # handed back on the ground: the start-up rules apply again
+                    self._event(
+                        "restart",
+                        "the FGW is armed and in GUIDED again, but not at the "
+                        "flight altitude: starting again",
+                    )
+                    self._set_phase(Phase.STARTING)
         return busy, None
 
     def _warm_up_policy(self) -> None:
@@ -442,11 +450,14 @@ class Service:
         before = self._phase_before_hold or Phase.FLYING
         if before in (Phase.STARTING, Phase.WAITING_OPERATOR):
             self._set_phase(before)
-        elif self.links[0].state.guided_and_armed:
+        elif self.links[0].state.guided_and_armed and self._airborne():
             self._resume("every vehicle is back")
-        elif self.cfg.takeoff == "auto" and self._landed_and_disarmed():
+        elif self.cfg.takeoff == "auto" and (
+            self._landed_and_disarmed() or self.links[0].state.guided_and_armed
+        ):
             self._event(
-                "restart", "every vehicle is back; the FGW is landed and disarmed: starting again"
+                "restart",
+                "every vehicle is back; the FGW is not flying under the daemon yet: starting again",
             )
             self._set_phase(Phase.STARTING)
         else:

@@ -502,3 +502,49 @@ def test_the_adapter_speaks_mavlink_2_whatever_was_imported_first(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "2.0"
+
+
+def test_fgw_back_landed_and_disarmed_after_a_loss_takes_off_again(tmp_path):
+    """An autopilot that restarted on the pad while it was unheard: with ``takeoff: auto`` the
+    start-up sequence runs again, then decisions resume."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    _drive(svc, [fgw, fap], clock, 3.0)
+    fgw.silent = True
+    _drive(svc, [fgw, fap], clock, 2.0)
+    assert svc.phase is Phase.HOLD
+    fgw.state.mode, fgw.state.armed, fgw.state.landed = 0, False, True
+    fgw.pos = np.array([500.0, 500.0, 0.0])
+    fgw.silent = False
+    fgw.commands.clear()
+
+    def autopilot() -> None:
+        s = fgw.state
+        for c in fgw.commands:
+            if c == f"mode {GUIDED}":
+                s.mode = GUIDED
+            elif c == "arm" and s.mode == GUIDED:
+                s.armed = True
+            elif c.startswith("takeoff") and s.armed:
+                fgw.pos, s.landed = np.array([500.0, 500.0, 40.0]), False
+
+    _drive(svc, [fgw, fap], clock, 8.0, hook=autopilot)
+    assert [c for c in fgw.commands if c not in ("streams", "home")][:3] == [
+        "mode 4",
+        "arm",
+        "takeoff 40.0",
+    ]
+    assert svc.phase is Phase.FLYING
+    assert "restart" in [e["event"] for e in _lines(tmp_path, "event")]
+
+
+def test_handed_back_on_the_ground_is_not_flown_at_altitude(tmp_path):
+    """A pilot lands, then switches back to GUIDED armed on the ground: no setpoint at the flight
+    altitude is sent to a landed vehicle; with ``takeoff: operator`` the daemon waits."""
+    svc, fgw, fap, clock = _service(tmp_path, takeoff="operator")
+    _drive(svc, [fgw, fap], clock, 3.0)
+    n = len(fgw.sent)
+    fgw.state.mode = 9  # LAND
+    _drive(svc, [fgw, fap], clock, 1.0)
+    fgw.pos, fgw.state.landed, fgw.state.mode = np.array([500.0, 500.0, 0.0]), True, GUIDED
+    _drive(svc, [fgw, fap], clock, 3.0)
+    assert len(fgw.sent) == n and svc.phase is Phase.WAITING_OPERATOR
