@@ -40,7 +40,10 @@ from pydantic import (
     model_validator,
 )
 
+from fgw_service.flight.settings import FlightLimits
 from fgw_service.radio import defaults as rd
+
+_FLIGHT = FlightLimits()
 
 __all__ = [
     "ConfigError",
@@ -206,16 +209,13 @@ class WindSettings(_Strict):
 class FlightSettings(_Strict):
     """Autopilot-like limits of every UAV; defaults are ArduPilot Copter's (parameter named)."""
 
-    # WPNAV_SPEED 1000 cm/s
-    max_speed_mps: float = Field(10.0, gt=0, le=30)
-    # WPNAV_ACCEL 250 cm/s/s
-    max_accel_mps2: float = Field(2.5, gt=0, le=20)
-    # ANGLE_MAX 3000 cdeg
-    max_tilt_deg: float = Field(30.0, gt=0, le=80)
-    # WPNAV_SPEED_UP 250 cm/s
-    climb_rate_mps: float = Field(2.5, gt=0, le=20)
-    # WPNAV_SPEED_DN 150 cm/s
-    descent_rate_mps: float = Field(1.5, gt=0, le=20)
+    # ArduPilot Copter's WPNAV_SPEED, WPNAV_ACCEL, ANGLE_MAX, WPNAV_SPEED_UP, WPNAV_SPEED_DN:
+    # the defaults live in fgw_service/flight/settings.py (FlightLimits), with their sources
+    max_speed_mps: float = Field(_FLIGHT.max_speed_mps, gt=0, le=30)
+    max_accel_mps2: float = Field(_FLIGHT.max_accel_mps2, gt=0, le=20)
+    max_tilt_deg: float = Field(_FLIGHT.max_tilt_deg, gt=0, lt=60)
+    climb_rate_mps: float = Field(_FLIGHT.climb_rate_mps, gt=0, le=20)
+    descent_rate_mps: float = Field(_FLIGHT.descent_rate_mps, gt=0, le=20)
     out_of_venue: Literal["clamp", "error"] = "clamp"
     wind: WindSettings = WindSettings()
 
