@@ -59,6 +59,7 @@ __all__ = [
     "ObservationSettings",
     "TrafficSettings",
     "SweepSettings",
+    "SitlSettings",
     "RewardSettings",
     "DQNSettings",
     "TrainingSettings",
@@ -306,6 +307,14 @@ class IfaceLinkSettings(_Strict):
     counter: Literal["rx", "tx"] = "rx"
 
 
+class SitlSettings(_Strict):
+    """How ``fgw-sitl`` starts its vehicles: ``landed`` (disarmed on their pads, like real ones)
+    or ``airborne`` (hovering in GUIDED at their start positions, FAPs flying their schedule);
+    the ``--airborne`` flag overrides ``landed``."""
+
+    start: Literal["landed", "airborne"] = "landed"
+
+
 class ServiceSettings(_Strict):
     """How ``fgw-service run`` meets the vehicles (the daemon, docs/service.md).
 
@@ -374,6 +383,7 @@ class Scenario(_Strict):
     reward: RewardSettings = RewardSettings()
     training: TrainingSettings = TrainingSettings()
     sweep: SweepSettings | None = None
+    sitl: SitlSettings = SitlSettings()
     service: ServiceSettings = ServiceSettings()
 
     @model_validator(mode="before")

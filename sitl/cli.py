@@ -187,7 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         handlers=handlers, force=True)
     try:
         server = build_server(scenario, speedup=args.speedup, base_port=args.base_port,
-                              outs=outs, airborne=args.airborne, seed=args.seed,
+                              outs=outs, seed=args.seed,
+                              airborne=args.airborne or scenario.sitl.start == "airborne",
                               signing=signing, log_dir=args.log_dir,
                               fap_missions=args.fap_missions)
         endpoints = server.open()

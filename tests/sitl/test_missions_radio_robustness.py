@@ -449,3 +449,30 @@ def test_out_pushes_the_stream_to_a_listening_station():
             assert seen == {1, 2}  # both vehicles, without the station sending anything
         finally:
             running.stop()
+
+
+def test_config_key_starts_the_vehicles_hovering(tmp_path):
+    text = ASYMMETRIC.read_text(encoding="utf-8") + "\nsitl: {start: airborne}\n"
+    config = tmp_path / "airborne.yaml"
+    config.write_text(text, encoding="utf-8")
+    port = free_base_port()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sitl.cli", str(config), "--speedup", "20", "--base-port",
+         str(port)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT,
+    )
+    try:
+        assert proc.stdout.readline().startswith("fgw: sysid 1")
+        c = Client(port)
+        hb = c.wait("HEARTBEAT", lambda m: m.get_srcSystem() == 1, 5)
+        assert hb is not None and hb.custom_mode == GUIDED
+        assert hb.base_mode & MAV.MAV_MODE_FLAG_SAFETY_ARMED
+        c.close()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
