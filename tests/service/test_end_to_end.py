@@ -404,15 +404,19 @@ def test_run_command_signed_then_sigterm_holds_and_exits_cleanly(
     assert lines[-1]["reason"] == "signal SIGTERM"
 
 
-def test_wrong_signing_key_never_connects(tmp_path, sitl_factory, tiny_policy):
-    """With signing on, the daemon ignores a vehicle whose packets it cannot verify, and ends
-    after the connect timeout with one line and status 1."""
-    _, sitl_cfg = scenario_with("asymmetric", tmp_path, signing_key_env="FGW_SITL_KEY")
-    os.environ["FGW_SITL_KEY"] = "the vehicle's key"
+@pytest.mark.parametrize("vehicle_key", ["the vehicle's key", None], ids=["wrong", "unsigned"])
+def test_unverifiable_vehicle_never_connects(vehicle_key, tmp_path, sitl_factory, tiny_policy):
+    """With signing on, the daemon ignores a vehicle whose packets it cannot verify (signed with
+    another key, or not signed at all), and ends after the connect timeout with one line and
+    status 1."""
+    service = {"signing_key_env": "FGW_SITL_KEY"} if vehicle_key else {}
+    _, sitl_cfg = scenario_with("asymmetric", tmp_path, **service)
+    if vehicle_key:
+        os.environ["FGW_SITL_KEY"] = vehicle_key
     try:
         sitl = sitl_factory(sitl_cfg, 2, speedup=5.0)
     finally:
-        del os.environ["FGW_SITL_KEY"]
+        os.environ.pop("FGW_SITL_KEY", None)
     daemon_dir = tmp_path / "daemon"
     daemon_dir.mkdir()
     _, path = scenario_with(
@@ -420,12 +424,12 @@ def test_wrong_signing_key_never_connects(tmp_path, sitl_factory, tiny_policy):
         daemon_dir,
         signing_key_env="FGW_DAEMON_KEY",
         endpoints=sitl.endpoints(),
-        connect_timeout_s=3.0,
+        connect_timeout_s=2.0,
     )
     proc = _run_cmd(path, tiny_policy, tmp_path / "log", {"FGW_DAEMON_KEY": "another key"})
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, (out, err)
-    assert "no heartbeat, home and position from fgw, fap within 3 s" in out
+    assert "no heartbeat, home and position from fgw, fap within 2 s" in out
 
 
 def test_a_setpoint_outside_the_geofence_never_reaches_the_sitl(tmp_path, sitl_factory):
