@@ -191,7 +191,9 @@ class CopterVehicle:
         self._wall = wall_clock
         self.sysid = config.sysid
         self.geo = config.geo
-        self.outbox: list[bytes] = []
+        # messages waiting to go out, encoded (and signed) only when taken, in the order they
+        # stand here: a signed message's timestamp must never be older than the one before it
+        self.outbox: list[tuple[str, tuple, dict]] = []
         self.mode = CopterMode.STABILIZE  # ArduPilot boots in STABILIZE
         self.failed: str | None = None
         self.params = _Params(PARAM_SPECS)
@@ -280,7 +282,7 @@ class CopterVehicle:
         return int(round(self.sim_time_s * 1000.0)) & 0xFFFFFFFF
 
     def _send(self, name: str, *args: Any, **kwargs: Any) -> None:
-        self.outbox.append(self.enc.encode(name, *args, **kwargs))
+        self.outbox.append((name, args, kwargs))
 
     def statustext(self, severity: int, text: str) -> None:
         """Queue a STATUSTEXT (and log it)."""
@@ -289,8 +291,8 @@ class CopterVehicle:
 
     def take_outbox(self) -> list[bytes]:
         """The packed messages queued since the last call."""
-        out, self.outbox = self.outbox, []
-        return out
+        queued, self.outbox = self.outbox, []
+        return [self.enc.encode(name, *args, **kwargs) for name, args, kwargs in queued]
 
     def _count(self, what: str) -> None:
         self.counters[what] = self.counters.get(what, 0) + 1

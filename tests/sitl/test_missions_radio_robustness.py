@@ -278,6 +278,10 @@ def test_signing_refuses_unsigned_commands(caplog):
         ack = signed.command_ack(400, 1)
         assert ack is not None and ack.result == MAV.MAV_RESULT_ACCEPTED
         assert running.server.vehicles[0].armed
+        # what a command produces follows its ack with a newer signing timestamp, so a signed
+        # client keeps it (HOME_POSITION was once dropped as "old timestamp" here)
+        signed.command(512, 242)  # MAV_CMD_REQUEST_MESSAGE HOME_POSITION
+        assert signed.wait("HOME_POSITION", timeout=3) is not None
         time.sleep(2.2)
         signed.heartbeat()
         time.sleep(0.2)
