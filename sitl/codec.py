@@ -11,7 +11,6 @@ reads it at import time.
 
 from __future__ import annotations
 
-import hashlib
 import os
 import time
 from dataclasses import dataclass, field
@@ -20,6 +19,8 @@ from typing import Any
 os.environ["MAVLINK20"] = "1"
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+
+from fgw_service.signing import signing_key_from_text  # noqa: E402
 
 __all__ = [
     "mavlink2",
@@ -44,24 +45,6 @@ _UNSIGNED_ALLOWED = frozenset({mavlink2.MAVLINK_MSG_ID_RADIO_STATUS})
 def signing_timestamp_now() -> int:
     """The current MAVLink 2 signing timestamp (10 us units since 2015-01-01 UTC)."""
     return int((time.time() - _SIGNING_EPOCH_UNIX_S) * 100_000)
-
-
-def signing_key_from_text(text: str) -> bytes:
-    """A 32-byte signing key from a file's or an environment variable's text.
-
-    64 hexadecimal digits are the key itself; anything else is a passphrase hashed with SHA-256,
-    which is how MAVProxy's ``signing setup PASSPHRASE`` derives its key (MAVProxy
-    ``mavproxy_signing.py``), so the same passphrase works on both sides.
-    """
-    stripped = text.strip()
-    if not stripped:
-        raise ValueError("signing key text is empty")
-    if len(stripped) == 64:
-        try:
-            return bytes.fromhex(stripped)
-        except ValueError:
-            pass
-    return hashlib.sha256(stripped.encode("utf-8")).digest()
 
 
 @dataclass(frozen=True)

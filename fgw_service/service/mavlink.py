@@ -15,7 +15,6 @@ the same way (:mod:`fgw_service.flight.frames` does every conversion).
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
 import os
@@ -38,6 +37,7 @@ if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # imported earlier without M
     mavutil.set_dialect(mavutil.current_dialect)
 
 from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu  # noqa: E402
+from fgw_service.signing import signing_key_from_text  # noqa: E402
 
 __all__ = [
     "COPTER_MODES",
@@ -117,20 +117,6 @@ def parse_endpoint(url: str, name: str = "endpoint") -> str:
         f"{name}: expected udpout:HOST:PORT (or udpin/udp/tcp/tcpin:HOST:PORT, /dev/DEVICE[,BAUD]),"
         f" got {url!r}"
     )
-
-
-def signing_key_from_text(text: str) -> bytes:
-    """A 32-byte MAVLink 2 signing key: 64 hex digits are the key, anything else a passphrase
-    hashed with SHA-256 (MAVProxy's ``signing setup PASSPHRASE``), as the SITL reads it."""
-    stripped = text.strip()
-    if not stripped:
-        raise ValueError("signing key text is empty")
-    if len(stripped) == 64:
-        try:
-            return bytes.fromhex(stripped)
-        except ValueError:
-            pass
-    return hashlib.sha256(stripped.encode("utf-8")).digest()
 
 
 @dataclass
