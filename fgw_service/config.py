@@ -270,6 +270,9 @@ class RewardSettings(_Strict):
 
     kind: Literal["snr_balance", "throughput_balance"] = "snr_balance"
     imbalance_weight: NonNegativeFloat = 2.0
+    # multiplies the reward the env returns (not the one recorded in ``info``): keeps DQN's
+    # Q-values in a range its fixed learning rate handles; the optimal policy is unchanged
+    scale: PositiveFloat = 1.0
 
 
 class DQNSettings(_Strict):

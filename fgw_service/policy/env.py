@@ -49,7 +49,8 @@ class PositioningEnv(gym.Env):
     The paper's balance reward ``a + b - w |a - b|`` (``w = reward.imbalance_weight``, 2):
     ``snr_balance`` over the mean SNR (dB) at every link's receiver, ``throughput_balance`` over
     the throughput (Mbit/s) of every balanced node (each link's receiver with ``per_link``
-    traffic, each FAP's end-to-end flow with ``relayed``), during the interval.
+    traffic, each FAP's end-to-end flow with ``relayed``), during the interval; multiplied by
+    ``reward.scale`` (default 1). ``info["paper_reward"]`` is the unscaled value.
 
     ## Starting State
     The FGW hovers at its configured start (or, with ``episode.random_start``, at a uniformly
@@ -143,7 +144,8 @@ class PositioningEnv(gym.Env):
         flown_m = float(np.linalg.norm(np.diff(fgw_xy, axis=0), axis=1).sum())
         self._fgw_xy = fgw_xy[-1].copy()
         obs, raw = self._observe(result)
-        reward = self._reward(result)
+        paper_reward = self._reward(result)
+        reward = paper_reward * s.reward.scale
         truncated = self._steps >= self.max_steps
         info = {
             "raw": raw.as_dict(),
@@ -156,6 +158,7 @@ class PositioningEnv(gym.Env):
             "receiver_snrs_db": result.receiver_snrs_db,
             "fap_throughputs_mbps": result.fap_throughputs_mbps,
             "fgw_flown_m": flown_m,
+            "paper_reward": paper_reward,
         }
         return obs, reward, False, truncated, info
 

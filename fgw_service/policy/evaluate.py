@@ -93,7 +93,7 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
         per_node.append(node_t)
         link_tput.append(info["link_throughputs_mbps"])
         snrs.append(info["receiver_snrs_db"])
-        rewards.append(reward)
+        rewards.append(info["paper_reward"])
     env.close()
     nodes = list(per_node[0])
     series = {n: [round(p[n], 4) for p in per_node] for n in nodes}

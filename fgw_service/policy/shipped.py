@@ -16,6 +16,6 @@ def shipped_policy(scenario_name: str) -> Path:
     if not path.is_file():
         raise ValueError(
             f"no shipped policy for scenario {scenario_name!r} (shipped: "
-            f"{', '.join(SHIPPED_SCENARIOS)}); pass --policy MODEL or --no-policy"
+            f"{', '.join(SHIPPED_SCENARIOS)}); pass --policy MODEL from fgw-service train"
         )
     return path

@@ -79,3 +79,16 @@ def test_bad_arguments_are_named(asymmetric_short) -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action"):
         env.step(9)
+
+
+def test_reward_scale_scales_what_the_agent_sees_only() -> None:
+    plain = PositioningEnv(scenario("asymmetric", length_s=5), random_start=False)
+    scaled_s = scenario("asymmetric", length_s=5).model_copy(
+        update={"reward": scenario("asymmetric").reward.model_copy(update={"scale": 0.1})}
+    )
+    scaled = PositioningEnv(scaled_s, random_start=False)
+    plain.reset(seed=4)
+    scaled.reset(seed=4)
+    _, r1, _, _, i1 = plain.step(Action.UP)
+    _, r2, _, _, i2 = scaled.step(Action.UP)
+    assert r2 == pytest.approx(0.1 * r1) and i2["paper_reward"] == pytest.approx(r1)
