@@ -18,12 +18,12 @@ links:
 traffic: {mode: relayed}
 episode: {decision_interval_s: 1.0, step_m: 25, length_s: 120, random_start: true}
 observation: {include_throughput: false}
-reward: {kind: throughput_balance, imbalance_weight: 2.0}
+reward: {kind: throughput_balance, imbalance_weight: 2.0, scale: 0.1}
 training:
   timesteps: 150000
   n_envs: 2
   seed: 0
   checkpoint_every_steps: 25000
-  dqn: {learning_rate: 0.001, gamma: 0.9, batch_size: 64, buffer_size: 100000, learning_starts: 1000,
-        train_freq: 4, gradient_steps: 1, target_update_interval: 1000, exploration_fraction: 0.2,
+  dqn: {learning_rate: 0.001, gamma: 0.95, batch_size: 64, buffer_size: 100000, learning_starts: 1000,
+        train_freq: 4, gradient_steps: 1, target_update_interval: 1000, exploration_fraction: 0.3,
         exploration_initial_eps: 1.0, exploration_final_eps: 0.05, net_arch: [64, 32]}
