@@ -66,7 +66,8 @@ def test_two_faps_reward_balances_fap_throughput() -> None:
     env.reset(seed=0)
     _, reward, _, _, info = env.step(Action.RIGHT)
     t1, t2 = info["fap_throughputs_mbps"]
-    assert reward == pytest.approx(t1 + t2 - 2 * abs(t1 - t2))
+    assert info["paper_reward"] == pytest.approx(t1 + t2 - 2 * abs(t1 - t2))
+    assert reward == pytest.approx(env.scenario.reward.scale * info["paper_reward"])
     assert len(info["raw"]["distances_m"]) == 3 and info["raw"]["throughputs_mbps"] is None
 
 
