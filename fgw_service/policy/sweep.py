@@ -65,22 +65,18 @@ def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[st
     writer.writerows(rows)
     atomic_write_text(out / "sweep.csv", buf.getvalue())
     t = [r["t_s"] for r in rows]
-    plot_series(
-        out / "sweep_throughput.png",
-        t,
-        {rx: [r[f"{rx}_throughput_mbps"] for r in rows] for rx in receivers},
-        "time (s)",
-        "throughput (Mbit/s)",
-        title=f"{s.name}: throughput per node along the sweep",
-    )
-    plot_series(
-        out / "sweep_snr.png",
-        t,
-        {rx: [r[f"{rx}_snr_db"] for r in rows] for rx in receivers},
-        "time (s)",
-        "SNR (dB)",
-        title=f"{s.name}: SNR per node along the sweep",
-    )
+    for quantity, column, label in (
+        ("throughput", "throughput_mbps", "throughput (Mbit/s)"),
+        ("snr", "snr_db", "SNR (dB)"),
+    ):
+        plot_series(
+            out / f"sweep_{quantity}.png",
+            t,
+            {rx: [r[f"{rx}_{column}"] for r in rows] for rx in receivers},
+            "time (s)",
+            label,
+            title=f"{s.name}: {label.split(' (')[0]} per node along the sweep",
+        )
     result = {"scenario": s.name, "seed": seed, "rows": rows}
     atomic_write_text(out / "sweep.json", json.dumps(result, indent=1) + "\n")
     return result
