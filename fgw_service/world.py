@@ -143,8 +143,8 @@ class World:
         clock at 0, and fresh links whose rate managers know nothing yet."""
         s = self.scenario
         rng = np.random.default_rng(seed)
-        # Fresh JSBSim models every episode (2-3 ms each): a re-initialised model keeps traces of
-        # its past (1e-9 m), and the same seed must give the same bytes whatever came before.
+        # Fresh JSBSim models every episode (2-3 ms each, against an episode's 0.3-1 s): the
+        # same seed gives the same bytes whatever ran before, by construction.
         self.vehicles = []
         for node in self.uavs:
             start = s.position3_m(node)
