@@ -346,7 +346,8 @@ class ServiceSettings(_Strict):
     reconnect_backoff_max_s: PositiveFloat = 8.0
     # position stream rate requested from every vehicle (MAV_CMD_SET_MESSAGE_INTERVAL)
     position_rate_hz: float = Field(10.0, gt=0, le=100)
-    # MAVLink 2 signing key (64 hex digits or a passphrase), from a file or an env variable
+    # MAVLink 2 signing key (64 hex digits or a passphrase), from a file (relative to the config
+    # file, resolved by load_scenario) or an environment variable
     signing_key_file: str | None = None
     signing_key_env: str | None = None
     # the ``model`` source's link seed
@@ -562,4 +563,11 @@ def load_scenario(path: str | Path) -> Scenario:
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ConfigError(f"{path}: {where}invalid YAML: {problem}") from None
-    return parse_scenario(data, source=str(path))
+    scenario = parse_scenario(data, source=str(path))
+    # a relative key file is relative to the config file, for the daemon and the SITL alike
+    key_file = scenario.service.signing_key_file
+    if key_file and not Path(key_file).is_absolute():
+        absolute = str(path.resolve().parent / key_file)
+        service = scenario.service.model_copy(update={"signing_key_file": absolute})
+        scenario = scenario.model_copy(update={"service": service})
+    return scenario

@@ -110,3 +110,8 @@ def test_waypoints_must_move_forward_in_time(write_yaml) -> None:
         " {t_s: 10, position_m: [700, 300]}]}",
     )
     assert "waypoint times must strictly increase" in _error(write_yaml, text)
+
+
+def test_relative_signing_key_file_is_relative_to_the_config(write_yaml, tmp_path) -> None:
+    s = load_scenario(write_yaml(MINIMAL + "service: {signing_key_file: keys/fgw.key}\n"))
+    assert s.service.signing_key_file == str(tmp_path.resolve() / "keys" / "fgw.key")
