@@ -477,10 +477,17 @@ class Scenario(_Strict):
                 return link
         raise KeyError(f"no link {source} -> {sink} in scenario {self.name!r}")
 
-    def position3_m(self, node: Node) -> tuple[float, float, float]:
-        """A node's start position in 3-D: z defaults to the venue's flight altitude."""
-        p = node.position_m
+    def point3_m(self, p: list[float]) -> tuple[float, float, float]:
+        """A configured [x, y] or [x, y, z] in 3-D: z defaults to the venue's flight altitude."""
         return (p[0], p[1], p[2] if len(p) == 3 else self.venue.altitude_m)
+
+    def position3_m(self, node: Node) -> tuple[float, float, float]:
+        """A node's start position in 3-D."""
+        return self.point3_m(node.position_m)
+
+    def final_position3_m(self, node: Node) -> tuple[float, float, float]:
+        """Where a node ends: its last waypoint, or its start when it has none."""
+        return self.point3_m(node.waypoints[-1].position_m if node.waypoints else node.position_m)
 
 
 # --- loading ---------------------------------------------------------------------------------

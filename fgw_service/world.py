@@ -25,7 +25,15 @@ from fgw_service.config import LinkSettings, Node, Scenario
 from fgw_service.flight import Fleet, FlightLimits, GeoFrame, Multirotor, Venue, Waypoint
 from fgw_service.radio import IntervalReport, Link, LinkParams, relay_throughput
 
-__all__ = ["World", "WorldStep", "flight_limits", "link_params", "link_snr_db", "make_link"]
+__all__ = [
+    "World",
+    "WorldStep",
+    "flight_limits",
+    "link_params",
+    "link_snr_db",
+    "make_link",
+    "offered_load_mbps",
+]
 
 #: How often the flown path is sampled for the links, s. 0.1 s is finer than Minstrel-HT's 50 ms
 #: statistics would notice at UAV speeds (10 m/s: 1 m a sample, ~0.1 dB at 500 m).
@@ -51,21 +59,23 @@ def link_params(link: LinkSettings) -> LinkParams:
     )
 
 
-def make_link(scenario: Scenario, index: int, seed: int | np.random.Generator) -> Link:
-    """A fresh :class:`Link` for the scenario's link ``index``.
-
-    With relayed traffic the Backhaul -> FGW link (index 0) is offered every FAP flow's load.
-    """
-    settings = scenario.links[index]
-    load = settings.offered_load_mbps
+def offered_load_mbps(scenario: Scenario, index: int) -> float:
+    """The load the scenario offers its link ``index``: its own, except that with relayed
+    traffic the Backhaul -> FGW link (index 0) carries every FAP flow's load."""
     if index == 0 and scenario.traffic.mode == "relayed":
-        load = sum(link.offered_load_mbps for link in scenario.links[1:])
+        return sum(link.offered_load_mbps for link in scenario.links[1:])
+    return scenario.links[index].offered_load_mbps
+
+
+def make_link(scenario: Scenario, index: int, seed: int | np.random.Generator) -> Link:
+    """A fresh :class:`Link` for the scenario's link ``index``."""
+    settings = scenario.links[index]
     return Link(
         link_params(settings),
         rate_manager=settings.rate_manager,
         error_model=settings.error_model,
         seed=seed,
-        offered_load_mbps=load,
+        offered_load_mbps=offered_load_mbps(scenario, index),
         packet_bytes=settings.packet_bytes,
         constant_mcs=7 if settings.constant_mcs is None else settings.constant_mcs,
     )
@@ -162,12 +172,7 @@ class World:
                 home=self.home,
             )
             if node.waypoints and airborne:
-                vehicle.follow(
-                    [
-                        Waypoint(w.t_s, _xyz(w.position_m, s.venue.altitude_m))
-                        for w in node.waypoints
-                    ]
-                )
+                vehicle.follow([Waypoint(w.t_s, s.point3_m(w.position_m)) for w in node.waypoints])
             self.vehicles.append(vehicle)
         self.fleet = Fleet(self.vehicles)
         self.links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
@@ -225,10 +230,6 @@ class World:
             fap_throughputs_mbps=fap_tput,
             path_m=path,
         )
-
-
-def _xyz(p: list[float], altitude_m: float) -> tuple[float, float, float]:
-    return (p[0], p[1], p[2] if len(p) == 3 else altitude_m)
 
 
 def _index(names: list[str], name: str) -> int | None:

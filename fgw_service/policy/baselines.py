@@ -123,9 +123,8 @@ class Baseline:
         faps = [np.asarray(positions_m[f.name][:2], float) for f in s.faps]
         if self.name == "equal_snr":
             return equal_snr_point(s, backhaul, faps[0])
-        if self.name == "midpoint":
-            p = 0.5 * (backhaul + faps[0]) if len(faps) == 1 else np.mean([backhaul, *faps], 0)
-            return (float(p[0]), float(p[1]))
+        # midpoint (one FAP: equal distances to it and the Backhaul) and centroid are both the
+        # mean of the nodes' positions; they differ in the scenarios they serve
         p = np.mean([backhaul, *faps], axis=0)
         return (float(p[0]), float(p[1]))
 

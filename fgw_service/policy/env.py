@@ -119,15 +119,7 @@ class PositioningEnv(gym.Env):
         fgw_xy = np.asarray(self.world.fgw.state.position_m[:2], dtype=float)
         self._fgw_xy = fgw_xy.copy()
         self.shim.reset(fgw_xy)
-        zeros = [0.0] * len(s.links) if s.observation.include_throughput else None
-        positions = self.world.positions_m()
-        obs, raw = self.builder.build(
-            fgw_xy,
-            positions[s.backhaul.name][:2],
-            [positions[f.name][:2] for f in s.faps],
-            zeros,
-            self.shim.setpoint_m,
-        )
+        obs, raw = self._observe(self.world.positions_m(), [0.0] * len(s.links))
         return obs, {"raw": raw.as_dict(), "setpoint_m": list(self.shim.setpoint_m)}
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -143,7 +135,7 @@ class PositioningEnv(gym.Env):
         fgw_xy = np.vstack([self._fgw_xy[None, :], result.path_m[:, 0, :2]])
         flown_m = float(np.linalg.norm(np.diff(fgw_xy, axis=0), axis=1).sum())
         self._fgw_xy = fgw_xy[-1].copy()
-        obs, raw = self._observe(result)
+        obs, raw = self._observe(result.positions_m, result.link_throughputs_mbps)
         paper_reward = self._reward(result)
         reward = paper_reward * s.reward.scale
         truncated = self._steps >= self.max_steps
@@ -163,10 +155,10 @@ class PositioningEnv(gym.Env):
         return obs, reward, False, truncated, info
 
     # --- helpers ------------------------------------------------------------------------------
-    def _observe(self, result: WorldStep):
+    def _observe(self, pos: dict[str, np.ndarray], link_mbps: list[float]):
+        """The observation from every node's position and each link's throughput."""
         s = self.scenario
-        pos = result.positions_m
-        tput = result.link_throughputs_mbps if s.observation.include_throughput else None
+        tput = link_mbps if s.observation.include_throughput else None
         return self.builder.build(
             pos[s.fgw.name][:2],
             pos[s.backhaul.name][:2],

@@ -211,8 +211,7 @@ def _figures(
     s = scenario
     marks = [NodeMark(s.backhaul.name, tuple(s.backhaul.position_m[:2]), "backhaul")]
     for fap in s.faps:
-        p = fap.waypoints[-1].position_m if fap.waypoints else fap.position_m
-        marks.append(NodeMark(fap.name, (p[0], p[1]), "fap"))
+        marks.append(NodeMark(fap.name, s.final_position3_m(fap)[:2], "fap"))
     marks.append(NodeMark("oracle", best.cell_m, "oracle"))
     tracks = {m: np.asarray(rs[0]["fgw_path_m"]) for m, rs in runs.items()}
     for fap in s.faps:

@@ -22,7 +22,7 @@ import numpy as np
 from fgw_service.config import Scenario
 from fgw_service.policy.rewards import balance_reward, balanced_nodes
 from fgw_service.radio import relay_throughput, sweep
-from fgw_service.world import link_params, link_snr_db, make_link
+from fgw_service.world import link_params, link_snr_db, offered_load_mbps
 
 __all__ = ["OracleResult", "oracle", "settled_curve"]
 
@@ -37,7 +37,6 @@ PLATEAU = 0.01
 def settled_curve(scenario: Scenario, link_index: int, max_distance_m: float, seed: int = 0):
     """Distances (every ``CURVE_STEP_M``) and the link's settled throughput at each, Mbit/s."""
     settings = scenario.links[link_index]
-    probe = make_link(scenario, link_index, seed)  # the load the world would offer this link
     d_grid = sweep.distances(CURVE_STEP_M, max_distance_m + CURVE_STEP_M, CURVE_STEP_M)
     points = sweep.curve(
         link_params(settings),
@@ -47,7 +46,7 @@ def settled_curve(scenario: Scenario, link_index: int, max_distance_m: float, se
         rate_manager=settings.rate_manager,
         error_model=settings.error_model,
         seed=seed,
-        offered_load_mbps=probe.offered_load_mbps,
+        offered_load_mbps=offered_load_mbps(scenario, link_index),
         packet_bytes=settings.packet_bytes,
     )
     return (
@@ -93,8 +92,7 @@ def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
     cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
     final = {s.backhaul.name: np.asarray(s.position3_m(s.backhaul)[:2])}
     for fap in s.faps:
-        p = fap.waypoints[-1].position_m if fap.waypoints else fap.position_m
-        final[fap.name] = np.asarray(p[:2], dtype=float)
+        final[fap.name] = np.asarray(s.final_position3_m(fap)[:2])
     diag = float(np.hypot(s.venue.width_m, s.venue.height_m))
     link_mbps, link_snr = [], []
     for i, link in enumerate(s.links):
