@@ -634,6 +634,57 @@ ModeCurve(const LinkSettings& s,
     return 0;
 }
 
+/// Distance at time t on a piecewise-linear (t, d) path; held before the first and after the
+/// last point.
+double
+PathDistance(const std::vector<std::pair<double, double>>& path, double t)
+{
+    if (t <= path.front().first)
+    {
+        return path.front().second;
+    }
+    for (size_t i = 1; i < path.size(); ++i)
+    {
+        if (t <= path[i].first)
+        {
+            auto [t0, d0] = path[i - 1];
+            auto [t1, d1] = path[i];
+            return t1 > t0 ? d0 + (d1 - d0) * (t - t0) / (t1 - t0) : d1;
+        }
+    }
+    return path.back().second;
+}
+
+/// "t:d,t:d,...", times increasing, distances positive.
+std::vector<std::pair<double, double>>
+ParsePath(const std::string& text)
+{
+    std::vector<std::pair<double, double>> path;
+    if (text.empty())
+    {
+        return path;
+    }
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ','))
+    {
+        auto colon = item.find(':');
+        if (colon == std::string::npos)
+        {
+            throw std::invalid_argument("--path: expected t_s:distance_m, got '" + item + "'");
+        }
+        double t = std::stod(item.substr(0, colon));
+        double d = std::stod(item.substr(colon + 1));
+        if (!(d > 0) || (!path.empty() && !(t >= path.back().first)))
+        {
+            throw std::invalid_argument("--path: times must increase and distances be > 0 ('" +
+                                        item + "')");
+        }
+        path.emplace_back(t, d);
+    }
+    return path;
+}
+
 int
 ModeStep(const LinkSettings& s,
          double fromM,
@@ -643,10 +694,16 @@ ModeStep(const LinkSettings& s,
          double binS,
          int runs,
          uint32_t firstRun,
+         const std::vector<std::pair<double, double>>& path,
+         double pathDtS,
          const std::string& out,
          const std::string& cmdline)
 {
     int nBins = static_cast<int>(std::lround(seconds / binS));
+    if (!path.empty())
+    {
+        fromM = path.front().second;
+    }
     std::vector<std::vector<double>> all;
     std::vector<std::vector<double>> allMcs; // mean MCS of data MPDUs sent per bin, NaN if none
     std::vector<std::vector<double>> allBars; // BlockAckReq frames sent per second, per bin
@@ -686,7 +743,21 @@ ModeStep(const LinkSettings& s,
             });
         }
         Ptr<Node> far = t.nodes.Get(1);
-        Simulator::Schedule(Seconds(atS), &SetPosition, far, Vector(toM, 0, 0));
+        if (path.empty())
+        {
+            Simulator::Schedule(Seconds(atS), &SetPosition, far, Vector(toM, 0, 0));
+        }
+        else
+        {
+            // A flown distance: piecewise linear between the (t, d) points, sampled every
+            // pathDtS (the way the radio model is fed the flight simulation's samples).
+            int nSteps = static_cast<int>(std::lround(seconds / pathDtS));
+            for (int i = 1; i <= nSteps; ++i)
+            {
+                Simulator::Schedule(Seconds(i * pathDtS), &SetPosition, far,
+                                    Vector(PathDistance(path, i * pathDtS), 0, 0));
+            }
+        }
         Simulator::Stop(Seconds(seconds + 1e-6));
         Simulator::Run();
         Simulator::Destroy();
@@ -697,15 +768,26 @@ ModeStep(const LinkSettings& s,
     }
     std::ofstream f(out);
     WriteSettingsHeader(f, s, "step", cmdline);
-    f << "# distance " << fromM << " m until t=" << atS << " s, then " << toM
-      << " m (MobilityModel::SetPosition); app starts at t=0; bins of " << binS << " s; " << runs
+    if (path.empty())
+    {
+        f << "# distance " << fromM << " m until t=" << atS << " s, then " << toM
+          << " m (MobilityModel::SetPosition);";
+    }
+    else
+    {
+        f << "# distance along the path (t_s:distance_m, piecewise linear, held after the last"
+          << " point), set every " << pathDtS << " s (MobilityModel::SetPosition);";
+    }
+    f << " app starts at t=0; bins of " << binS << " s; " << runs
       << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
       << "), mbps = mean over runs, mbps_runK = run K; mcs_mean = mean HT MCS of the data MPDUs"
       << " the sender transmitted in the bin (incl. retries and sampling), averaged over the runs"
       << " that transmitted in it; bar_per_s = BlockAckReq frames sent per second in the bin,"
       << " mean over runs\n";
-    f << "# snr_db before/after the step: " << std::setprecision(4) << ComputedSnrDb(s, fromM)
-      << " / " << ComputedSnrDb(s, toM) << " (Friis CalcRxPower minus noise_dbm)\n";
+    double lastM = path.empty() ? toM : path.back().second;
+    f << "# snr_db at the first/last distance: " << std::setprecision(4)
+      << ComputedSnrDb(s, fromM) << " / " << ComputedSnrDb(s, lastM)
+      << " (Friis CalcRxPower minus noise_dbm)\n";
     f << "t_start_s,mbps,mcs_mean,bar_per_s";
     for (int k = 0; k < runs; ++k)
     {
@@ -1296,6 +1378,8 @@ main(int argc, char** argv)
     double snrToDb = 35;
     double snrStepDb = 0.5;
     std::string perSizes = "32,1200,1466";
+    std::string pathText;
+    double pathDtS = 0.1;
 
     CommandLine cmd(__FILE__);
     cmd.AddValue("mode", "curve | step | relay | sweep | speed | facts | per | aggregation", mode);
@@ -1320,6 +1404,8 @@ main(int argc, char** argv)
     cmd.AddValue("runs", "step: number of runs averaged", runs);
     cmd.AddValue("atS", "step: time of the step, s", atS);
     cmd.AddValue("binS", "step: bin width, s", binS);
+    cmd.AddValue("path", "step: a flown distance t_s:distance_m,... instead of fromM/toM/atS", pathText);
+    cmd.AddValue("pathDtS", "step: how often the path's distance is set, s", pathDtS);
     cmd.AddValue("distances", "speed: comma-separated distances, m", distances);
     cmd.AddValue("fgw", "relay: FGW positions x,y;x,y;...", fgw);
     cmd.AddValue("backhaul", "relay/sweep: backhaul position x,y", backhaul);
@@ -1351,7 +1437,8 @@ main(int argc, char** argv)
     }
     if (mode == "step")
     {
-        return ModeStep(s, fromM, toM, atS, seconds, binS, runs, run, out, cmdline);
+        return ModeStep(s, fromM, toM, atS, seconds, binS, runs, run, ParsePath(pathText),
+                        pathDtS, out, cmdline);
     }
     if (mode == "relay")
     {

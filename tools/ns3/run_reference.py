@@ -114,6 +114,32 @@ JOBS: tuple[Job, ...] = (
         ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--fromM=350", "--toM=950",
          "--atS=10", "--seconds=30", "--binS=0.1", "--runs=5"),
         "paper settings: step 350 m -> 950 m at t=10 s, 5 runs"),
+    # Minstrel-HT's rate memory on flown distances (the policy's problem): the Backhaul -> FGW
+    # link of the asymmetric scenario flown at 10 m/s (the flight model's cruise speed), and the
+    # FGW -> FAP link at 20.77 dBm; 20 runs each, so that lock-in frequencies can be compared.
+    Job("step_707_530_yans_nopd_20runs",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--fromM=707", "--toM=530",
+         "--atS=5", "--seconds=30", "--binS=1", "--runs=20"),
+        "paper settings: step 707 m -> 530 m at t=5 s (the asymmetric FGW's start to its balance "
+        "point), 20 runs"),
+    Job("step_improve_yans_16dbm_5150_nopd_20runs",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--fromM=950", "--toM=550",
+         "--atS=10", "--seconds=30", "--binS=1", "--runs=20"),
+        "paper settings: step 950 m -> 550 m at t=10 s, 20 runs"),
+    Job("path_707_520_yans_nopd",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--path=0:707,5:707,23.7:520",
+         "--seconds=45", "--binS=1", "--runs=20"),
+        "paper settings: 707 m -> 520 m flown at 10 m/s from t=5 s (the Backhaul link of an FGW "
+        "flying from its start to the oracle cell), 20 runs"),
+    Job("path_707_200_520_yans_nopd",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans",
+         "--path=0:707,5:707,55.7:200,87.7:520", "--seconds=110", "--binS=1", "--runs=20"),
+        "paper settings: 707 m -> 200 m -> 520 m at 10 m/s (overshoot towards the Backhaul and "
+        "back), 20 runs"),
+    Job("path_707_906_yans_20.77dbm_nopd",
+        ("--mode=step", "--txPowerDbm=20.77", "--minRssiDbm=none", "--errorModel=yans",
+         "--path=0:707,5:707,24.9:906", "--seconds=45", "--binS=1", "--runs=20"),
+        "paper settings, FGW -> FAP at 20.77 dBm: 707 m -> 906 m at 10 m/s from t=5 s, 20 runs"),
     Job("relay_yans_16dbm_5150_nopd",
         ("--mode=relay", "--minRssiDbm=none", "--errorModel=yans",
          "--fgw=25,25;200,500;350,500;500,500;667,500;800,500;500,250",
