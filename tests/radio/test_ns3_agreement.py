@@ -59,7 +59,10 @@ KNOWN_DEVIATIONS = {("curve_yans_16dbm_2412_nopd", 950.0)}
 #: Known deviation of the new level after a step (docs/radio.md, "Steps"): stepping from 950 m
 #: to 550 m at the paper's settings, 3 of ns-3's 5 runs stay locked at MCS 1; the model never
 #: does (0 of 40 runs). The time to 90 % (the issue's target) is still checked.
-KNOWN_STEP_LEVEL_DEVIATIONS = {"step_improve_yans_16dbm_5150_nopd"}
+KNOWN_STEP_LEVEL_DEVIATIONS = {
+    "step_improve_yans_16dbm_5150_nopd",
+    "step_improve_yans_16dbm_5150_nopd_20runs",  # the same with 20 runs: 6 of ns-3's lock
+}
 
 
 @pytest.mark.parametrize("ref", CURVES, ids=[r.path.stem for r in CURVES])

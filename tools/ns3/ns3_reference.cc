@@ -785,8 +785,9 @@ ModeStep(const LinkSettings& s,
       << " that transmitted in it; bar_per_s = BlockAckReq frames sent per second in the bin,"
       << " mean over runs\n";
     double lastM = path.empty() ? toM : path.back().second;
-    f << "# snr_db at the first/last distance: " << std::setprecision(4)
-      << ComputedSnrDb(s, fromM) << " / " << ComputedSnrDb(s, lastM)
+    f << (path.empty() ? "# snr_db before/after the step: "
+                       : "# snr_db at the first/last distance: ")
+      << std::setprecision(4) << ComputedSnrDb(s, fromM) << " / " << ComputedSnrDb(s, lastM)
       << " (Friis CalcRxPower minus noise_dbm)\n";
     f << "t_start_s,mbps,mcs_mean,bar_per_s";
     for (int k = 0; k < runs; ++k)
