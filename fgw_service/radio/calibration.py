@@ -39,7 +39,7 @@ class Reference:
     """One ns-3 reference file: its settings and its rows."""
 
     path: Path
-    kind: str  # "curve" or "step"
+    kind: str  # "curve", "step" or "path" (step mode along a flown distance)
     params: LinkParams
     rate_manager: str
     error_model: str
@@ -60,6 +60,8 @@ def read_reference(path: Path) -> Reference:
     header = "\n".join(head)
     mode = _header_value(header, "mode") or ""
     kind = "step" if mode.startswith("step") else "curve" if mode.startswith("curve") else mode
+    if kind == "step" and "--path=" in header:
+        kind = "path"  # a flown distance, not a step (tests/policy/test_rate_memory.py)
     tx = float(_header_value(header, "tx_power_dbm") or 16.0206)
     friis = float(_header_value(header, "friis_frequency_hz") or 5.15e9)
     pd = re.search(r"preamble_detection=(\S+)", header)
