@@ -163,14 +163,27 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         seed=args.seed,
         progress=say,
+        flown_oracle=not args.no_flown_oracle,
     )
     oracle_min = metrics["oracle"]["min_throughput_mbps"]
     print(f"oracle cell {metrics['oracle']['cell_m']}: min throughput {oracle_min:.2f} Mbit/s")
+    flown = metrics["oracle"].get("flown")
+    if flown is not None:
+        print(
+            f"flown oracle cell {flown['cell_m']}: min throughput "
+            f"{flown['min_throughput_mbps']:.2f} Mbit/s"
+        )
     for method, m in metrics["summary"].items():
         t90 = m["seconds_to_90pct_oracle"]
+        last = m["last20s_min_throughput_mbps"]
+        of_flown = (
+            f", {last / flown['min_throughput_mbps']:.0%} of flown oracle"
+            if flown is not None and flown["min_throughput_mbps"] > 0
+            else ""
+        )
         print(
-            f"{method:>10}: last-20 s min throughput {m['last20s_min_throughput_mbps']:.2f} Mbit/s "
-            f"({m['last20s_min_throughput_mbps'] / oracle_min:.0%} of oracle), "
+            f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
+            f"({last / oracle_min:.0%} of oracle{of_flown}), "
             f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
             f"flew {m['distance_flown_m']:.0f} m"
         )
@@ -191,6 +204,12 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--no-flown-oracle",
+        action="store_true",
+        help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
+        "included; adds a screen and a few env episodes per evaluation seed)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_evaluate)
 

@@ -2,14 +2,21 @@
 
 ``fgw-service evaluate CONFIG --out DIR`` writes ``DIR/metrics.json`` (schema in
 ``docs/evaluation.md``) and PNG figures: ``trajectories.png`` (every method's FGW path on the
-venue with the nodes and the oracle cell) and ``throughput_<method>.png`` (each balanced node's
-throughput per second), as the paper's Figs. 5-7.
+venue with the nodes, the oracle cell and the flown oracle's cell) and
+``throughput_<method>.png`` (each balanced node's throughput per second), as the paper's
+Figs. 5-7.
+
+Two references: the (fresh) oracle, every link settled from scratch at the best cell, the upper
+bound and the headline; and the flown oracle
+(:func:`~fgw_service.policy.oracle.flown_oracle`), the best cell a straight flight from the
+start can reach with the links' memory, what any go-to-a-cell positioning can achieve.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -20,7 +27,8 @@ from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
 from fgw_service.policy.env import PositioningEnv
-from fgw_service.policy.oracle import OracleResult, oracle
+from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
+from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
 from fgw_service.policy.rewards import balanced_throughputs
 from fgw_service.policy.train import atomic_write_text
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
@@ -146,8 +154,12 @@ def evaluate(
     episodes: int = 1,
     seed: int = 0,
     progress: Callable[[str], None] | None = None,
+    flown_oracle: bool = True,
 ) -> dict[str, Any]:
-    """Evaluate the policy (if given) and the scenario's baselines; write metrics and figures."""
+    """Evaluate the policy (if given) and the scenario's baselines; write metrics and figures.
+
+    With ``flown_oracle`` (default) the flown oracle is found too, under the evaluation's
+    seeds (``oracle.flown``, and ``last20s_fraction_of_flown_oracle`` per run)."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     out = Path(out_dir)
@@ -156,6 +168,13 @@ def evaluate(
     say("oracle: searching the grid")
     best: OracleResult = oracle(scenario, seed=seed)
     target = TO_ORACLE_FRACTION * best.min_throughput_mbps
+    seeds = [seed + k for k in range(episodes)]
+    flown: FlownOracleResult | None = None
+    flown_wall_s = 0.0
+    if flown_oracle:
+        wall0 = time.monotonic()
+        flown = find_flown_oracle(scenario, seeds, fresh_cell_m=best.cell_m, progress=say)
+        flown_wall_s = round(time.monotonic() - wall0, 2)
     methods: dict[str, Controller] = {}
     if model is not None:
         methods["policy"] = policy_controller(model)
@@ -175,6 +194,12 @@ def evaluate(
                 if best.min_throughput_mbps > 0
                 else math.nan
             )
+            if flown is not None:
+                run["last20s_fraction_of_flown_oracle"] = (
+                    run["last20s_min_throughput_mbps"] / flown.min_throughput_mbps
+                    if flown.min_throughput_mbps > 0
+                    else math.nan
+                )
             runs[method].append(run)
     summary = {
         method: {
@@ -189,14 +214,16 @@ def evaluate(
     metrics = {
         "scenario": scenario.name,
         "episodes": episodes,
-        "seeds": [seed + k for k in range(episodes)],
+        "seeds": seeds,
         "policy": policy_path,
         "oracle": best.as_dict(),
         "summary": summary,
         "runs": runs,
     }
+    if flown is not None:
+        metrics["oracle"]["flown"] = {**flown.as_dict(), "wall_s": flown_wall_s}
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1) + "\n")
-    _figures(scenario, out, best, runs)
+    _figures(scenario, out, best, runs, flown)
     return metrics
 
 
@@ -206,13 +233,21 @@ def _mean_or_none(values: list[float | None]) -> float | None:
 
 
 def _figures(
-    scenario: Scenario, out: Path, best: OracleResult, runs: dict[str, list[dict]]
+    scenario: Scenario,
+    out: Path,
+    best: OracleResult,
+    runs: dict[str, list[dict]],
+    flown: FlownOracleResult | None = None,
 ) -> None:
     s = scenario
     marks = [NodeMark(s.backhaul.name, tuple(s.backhaul.position_m[:2]), "backhaul")]
     for fap in s.faps:
         marks.append(NodeMark(fap.name, s.final_position3_m(fap)[:2], "fap"))
     marks.append(NodeMark("oracle", best.cell_m, "oracle"))
+    hlines = {"oracle min": best.min_throughput_mbps}
+    if flown is not None:
+        marks.append(NodeMark("flown oracle", flown.cell_m, "flown_oracle"))
+        hlines["flown oracle min"] = flown.min_throughput_mbps
     tracks = {m: np.asarray(rs[0]["fgw_path_m"]) for m, rs in runs.items()}
     for fap in s.faps:
         if fap.waypoints:
@@ -236,5 +271,5 @@ def _figures(
             "time (s)",
             "throughput (Mbit/s)",
             title=f"{s.name}: {method}",
-            hlines={"oracle min": best.min_throughput_mbps},
+            hlines=hlines,
         )

@@ -11,20 +11,47 @@ plateau, whose size is reported); of those, the oracle's cell is the one the rew
 A link's settled throughput depends only on its length, so each link's throughput-distance curve
 is measured once on a fine distance grid and interpolated per cell: a 41 x 41 grid costs a few
 thousand link-seconds instead of millions.
+
+Minstrel-HT has memory, though: a link that *arrives* at a cell by flight usually settles lower
+than a fresh one (``docs/evaluation.md``, "Why a flown oracle"), so no flight need reach the
+oracle. :func:`flown_oracle` is the realistic reference beside it: the best fixed cell an FGW can
+fly straight to from its start, links carried along the flight, screened link-only and verified
+in the env.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from fgw_service.config import Scenario
+from fgw_service.policy.baselines import grid_action_towards
 from fgw_service.policy.rewards import balance_reward, balanced_nodes
 from fgw_service.radio import relay_throughput, sweep
-from fgw_service.world import link_params, link_snr_db, offered_load_mbps
+from fgw_service.world import (
+    SAMPLE_INTERVAL_S,
+    World,
+    flight_limits,
+    link_params,
+    link_snr_db,
+    make_link,
+    offered_load_mbps,
+)
 
-__all__ = ["OracleResult", "oracle", "settled_curve"]
+__all__ = [
+    "FlownOracleResult",
+    "OracleResult",
+    "fap_paths",
+    "flown_oracle",
+    "oracle",
+    "screen_cell",
+    "settled_curve",
+    "straight_controller",
+    "straight_path",
+]
 
 #: the settled curves: a fresh link per distance, warmed up, then measured (whole seconds)
 CURVE_STEP_M = 5.0
@@ -82,37 +109,56 @@ class OracleResult:
         }
 
 
-def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
-    """Search every grid cell for the best settled minimum throughput (see module docstring)."""
-    s = scenario
-    step = s.episode.step_m
-    xs = np.arange(0.0, s.venue.width_m + 1e-9, step)
-    ys = np.arange(0.0, s.venue.height_m + 1e-9, step)
+def _grid(scenario: Scenario, step_m: float) -> np.ndarray:
+    """Every cell of the venue on a ``step_m`` grid from the origin, shape (cells, 2)."""
+    xs = np.arange(0.0, scenario.venue.width_m + 1e-9, step_m)
+    ys = np.arange(0.0, scenario.venue.height_m + 1e-9, step_m)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    return np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+
+def _settled_curves(scenario: Scenario, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Every link's settled curve, out to the venue's diagonal."""
+    diag = float(np.hypot(scenario.venue.width_m, scenario.venue.height_m))
+    return [
+        settled_curve(scenario, i, diag, seed=seed + 1000 * i) for i in range(len(scenario.links))
+    ]
+
+
+def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
+    """Each cell's settled (fresh-link) throughput per balanced node, shape (cells, nodes),
+    and the SNR at every link's receiver, shape (cells, links), FAPs at their final positions;
+    ``curves`` from :func:`_settled_curves`."""
+    s = scenario
     final = {s.backhaul.name: np.asarray(s.position3_m(s.backhaul)[:2])}
     for fap in s.faps:
         final[fap.name] = np.asarray(s.final_position3_m(fap)[:2])
-    diag = float(np.hypot(s.venue.width_m, s.venue.height_m))
     link_mbps, link_snr = [], []
     for i, link in enumerate(s.links):
         peer = link.source if link.sink == s.fgw.name else link.sink
         dist = np.linalg.norm(cells - final[peer], axis=1)
-        d_grid, t_grid = settled_curve(s, i, diag, seed=seed + 1000 * i)
+        d_grid, t_grid = curves[i]
         link_mbps.append(np.interp(dist, d_grid, t_grid))
         link_snr.append(link_snr_db(link, np.maximum(dist, 1.0)))
     link_mbps = np.stack(link_mbps, axis=1)  # (cells, links)
     if s.traffic.mode == "relayed":
         offered = [link.offered_load_mbps for link in s.links[1:]]
-        fap_mbps = np.array(
+        balanced = np.array(
             [relay_throughput(row[0], row[1:], offered).flow_mbps for row in link_mbps]
         )
     else:
-        fap_mbps = link_mbps[:, 1:]
+        balanced = link_mbps
+    return balanced, np.stack(link_snr, axis=1)
+
+
+def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
+    """Search every grid cell for the best settled minimum throughput (see module docstring)."""
+    s = scenario
+    cells = _grid(s, s.episode.step_m)
+    balanced, snrs = _settled_cells(s, cells, _settled_curves(s, seed))
     nodes = balanced_nodes(s)
-    balanced = fap_mbps if s.traffic.mode == "relayed" else link_mbps
     mins = balanced.min(axis=1)
-    values = np.stack(link_snr, axis=1) if s.reward.kind == "snr_balance" else balanced
+    values = snrs if s.reward.kind == "snr_balance" else balanced
     w = s.reward.imbalance_weight
     rewards = np.array([balance_reward(v, w) for v in values])
     # settled throughput is step-like in distance (one MCS per band), so many cells tie: take
@@ -129,4 +175,316 @@ def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
         reward_cell_reward=float(rewards[best_r]),
         nodes=nodes,
         plateau_cells=int(plateau.size),
+    )
+
+
+# --- the flown oracle -----------------------------------------------------------------------
+#: the flown oracle's defaults: screen grid (in grid steps), screen seeds, cells verified
+FLOWN_SCREEN_CELLS = 2
+FLOWN_SCREEN_SEEDS = (0, 1)
+FLOWN_VERIFY = 6
+#: screening skips a cell whose settled (fresh-link) minimum, raised by this fraction, is below
+#: the ``verify``-th best screened value: a link that arrives by flight settles no higher than
+#: a fresh one (Minstrel-HT's memory only holds rates down), the margin covers the noise
+FLOWN_PRUNE_MARGIN = 0.35
+#: the screen's link seeds are offset from the evaluation's (no shared random streams)
+_SCREEN_SEED_BASE = 7919
+
+FLOWN_METHOD = (
+    "best fixed cell flown to in a straight line from the evaluation start: a link-only screen "
+    "of a coarse grid (links carried along the flown paths, Minstrel-HT's memory included), "
+    "its best cells refined on the episode grid and verified in the env under the evaluation "
+    "seeds (the fresh oracle's cell among them)"
+)
+
+
+@dataclass(frozen=True)
+class FlownOracleResult:
+    """The best cell an FGW can fly straight to from its start, links' memory included."""
+
+    cell_m: tuple[float, float]
+    min_throughput_mbps: float
+    per_seed_min_throughput_mbps: list[float]
+    throughputs_mbps: dict[str, float]
+    seeds: list[int]
+    screened_cells: int
+    verified_cells: list[dict]
+    nodes: list[str]
+    method: str = FLOWN_METHOD
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "cell_m": list(self.cell_m),
+            "min_throughput_mbps": self.min_throughput_mbps,
+            "per_seed_min_throughput_mbps": list(self.per_seed_min_throughput_mbps),
+            "throughputs_mbps": dict(self.throughputs_mbps),
+            "seeds": list(self.seeds),
+            "screened_cells": self.screened_cells,
+            "verified_cells": [dict(v) for v in self.verified_cells],
+            "method": self.method,
+        }
+
+
+def _episode_samples(scenario: Scenario) -> tuple[int, int]:
+    """Samples (every ``SAMPLE_INTERVAL_S``) in an evaluation episode and in one decision."""
+    e = scenario.episode
+    per_decision = round(e.decision_interval_s / SAMPLE_INTERVAL_S)
+    decisions = max(1, math.ceil(e.length_s / e.decision_interval_s))
+    return decisions * per_decision, per_decision
+
+
+def fap_paths(scenario: Scenario, seed: int = 0) -> np.ndarray:
+    """Every FAP's flown position every ``SAMPLE_INTERVAL_S`` of an evaluation episode (the
+    sample at the end of each interval), with the FGW holding its start: shape
+    (samples, FAPs, 3). The FAPs' flight does not depend on where the FGW goes."""
+    n, per_decision = _episode_samples(scenario)
+    world = World(scenario, seed=seed)
+    world.set_fgw_target(tuple(scenario.fgw.position_m[:2]))
+    chunks = [
+        world.advance(scenario.episode.decision_interval_s).path_m[:, 1:, :]
+        for _ in range(n // per_decision)
+    ]
+    return np.concatenate(chunks, axis=0)
+
+
+def straight_path(
+    start_m: Sequence[float],
+    cell_m: Sequence[float],
+    samples: int,
+    max_speed_mps: float,
+    max_accel_mps2: float,
+    altitude_m: float,
+) -> np.ndarray:
+    """A straight flight from ``start_m`` to ``cell_m`` (x, y) and a hover there, sampled every
+    ``SAMPLE_INTERVAL_S`` (at the end of each interval): trapezoidal speed, accelerating and
+    braking at ``max_accel_mps2``, cruising at ``max_speed_mps``. Shape (samples, 3)."""
+    if not (max_speed_mps > 0 and math.isfinite(max_speed_mps)):
+        raise ValueError(f"max_speed_mps must be positive and finite, got {max_speed_mps!r}")
+    if not (max_accel_mps2 > 0 and math.isfinite(max_accel_mps2)):
+        raise ValueError(f"max_accel_mps2 must be positive and finite, got {max_accel_mps2!r}")
+    a = np.asarray(start_m[:2], dtype=float)
+    b = np.asarray(cell_m[:2], dtype=float)
+    total = float(np.linalg.norm(b - a))
+    t = (np.arange(samples) + 1) * SAMPLE_INTERVAL_S
+    v, acc = max_speed_mps, max_accel_mps2
+    t_acc = v / acc
+    if total <= v * t_acc:  # never reaches cruise: accelerate to half-way, then brake
+        t_acc = math.sqrt(total / acc)
+        v = acc * t_acc
+        t_cruise = 0.0
+    else:
+        t_cruise = (total - v * t_acc) / v
+    t1, t2 = t_acc, t_acc + t_cruise
+    t3 = t2 + t_acc
+    s = np.where(
+        t < t1,
+        0.5 * acc * t**2,
+        np.where(
+            t < t2,
+            0.5 * acc * t1**2 + v * (t - t1),
+            np.where(t < t3, total - 0.5 * acc * np.clip(t3 - t, 0.0, None) ** 2, total),
+        ),
+    )
+    frac = s / total if total > 0 else np.zeros_like(s)
+    xy = a + frac[:, None] * (b - a)
+    return np.column_stack([xy, np.full(samples, float(altitude_m))])
+
+
+def screen_cell(
+    scenario: Scenario,
+    cell_m: Sequence[float],
+    faps_m: np.ndarray,
+    seeds: Sequence[int],
+    last_s: float,
+) -> tuple[float, np.ndarray]:
+    """Link-only: fly the FGW straight from its start to ``cell_m`` (:func:`straight_path` at
+    the flight limits), carry every link along the distances its ends have, the FAPs flying
+    ``faps_m`` (:func:`fap_paths`), and measure every balanced node's mean per-second
+    throughput over the episode's last ``last_s``. Returns the mean over ``seeds`` of the
+    minimum over the nodes, and the per-seed minima."""
+    s = scenario
+    n, per_decision = _episode_samples(s)
+    if faps_m.shape[0] < n:
+        raise ValueError(f"faps_m must hold {n} samples, got {faps_m.shape[0]}")
+    limits = flight_limits(s)
+    fgw = straight_path(
+        s.fgw.position_m,
+        cell_m,
+        n,
+        limits.max_speed_mps,
+        limits.max_accel_mps2,
+        s.venue.altitude_m,
+    )
+    backhaul = np.asarray(s.position3_m(s.backhaul), dtype=float)
+    names = [f.name for f in s.faps]
+    dists = []
+    for link in s.links:
+        ends = []
+        for name in (link.source, link.sink):
+            if name == s.fgw.name:
+                ends.append(fgw)
+            elif name == s.backhaul.name:
+                ends.append(backhaul)
+            else:
+                ends.append(faps_m[:n, names.index(name), :])
+        dists.append(np.linalg.norm(ends[0] - ends[1], axis=-1))
+    last = max(1, round(last_s / s.episode.decision_interval_s))
+    head = n - last * per_decision
+    offered = [link.offered_load_mbps for link in s.links[1:]]
+    per_seed = []
+    for seed in seeds:
+        per_second = []  # (last, links)
+        for i, d in enumerate(dists):
+            link = make_link(s, i, _SCREEN_SEED_BASE + 1000 * int(seed) + i)
+            if head > 0:
+                link.advance(d[:head], SAMPLE_INTERVAL_S)
+            per_second.append(
+                [
+                    link.advance(d[k : k + per_decision], SAMPLE_INTERVAL_S).throughput_mbps
+                    for k in range(max(head, 0), n, per_decision)
+                ]
+            )
+        links = np.asarray(per_second).T
+        if s.traffic.mode == "relayed":
+            nodes = np.array(
+                [relay_throughput(row[0], row[1:], offered).flow_mbps for row in links]
+            )
+        else:
+            nodes = links
+        per_seed.append(float(nodes.mean(axis=0).min()))
+    return float(np.mean(per_seed)), np.asarray(per_seed)
+
+
+def straight_controller(scenario: Scenario, cell_m: Sequence[float]):
+    """A fresh evaluation controller that flies the setpoint straight (a staircase on the
+    grid) from where it starts to ``cell_m`` and holds it there."""
+    step = scenario.episode.step_m
+    target = (float(cell_m[0]), float(cell_m[1]))
+    anchor: list[tuple[float, float]] = []
+
+    def act(obs: np.ndarray, info: dict) -> int:
+        setpoint = (float(info["setpoint_m"][0]), float(info["setpoint_m"][1]))
+        if not anchor:
+            anchor.append(setpoint)
+        return int(grid_action_towards(setpoint, target, step, anchor_m=anchor[0]))
+
+    return act
+
+
+def flown_oracle(
+    scenario: Scenario,
+    seeds: Sequence[int],
+    screen_step_m: float | None = None,
+    screen_seeds: Sequence[int] = FLOWN_SCREEN_SEEDS,
+    verify: int = FLOWN_VERIFY,
+    refine: bool = True,
+    prune_margin: float | None = FLOWN_PRUNE_MARGIN,
+    fresh_cell_m: Sequence[float] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> FlownOracleResult:
+    """The best fixed cell an FGW can fly straight to from its evaluation start, Minstrel-HT's
+    memory included: the realistic reference beside the fresh-link :func:`oracle`.
+
+    1. *Screen*, link-only: every cell of a ``screen_step_m`` grid (default two episode grid
+       steps) by :func:`screen_cell`, mean over ``screen_seeds``. Cells are taken in falling
+       order of their settled (fresh) minimum throughput; once that, raised by
+       ``prune_margin``, falls below the ``verify``-th best screened value the rest are skipped
+       (``None``: screen every cell).
+    2. *Refine* (``refine``): the episode-grid neighbours of the best ``verify`` screened cells
+       are screened too.
+    3. *Verify*: the best ``verify`` screened cells, and the fresh oracle's cell
+       (``fresh_cell_m``, default: :func:`oracle`'s), are flown in the env
+       (:func:`fgw_service.policy.evaluate.run_episode` with :func:`straight_controller`) under
+       ``seeds``; the flown oracle is the verified cell with the best mean last-20 s minimum
+       throughput.
+    """
+    from fgw_service.policy.evaluate import LAST_S, run_episode  # evaluate imports this module
+
+    s = scenario
+    say = progress or (lambda _msg: None)
+    seeds = [int(v) for v in seeds]
+    if not seeds:
+        raise ValueError("seeds must hold at least one seed")
+    screen_seeds = [int(v) for v in screen_seeds]
+    if not screen_seeds:
+        raise ValueError("screen_seeds must hold at least one seed")
+    if isinstance(verify, bool) or not isinstance(verify, int) or verify < 1:
+        raise ValueError(f"verify must be an integer >= 1, got {verify!r}")
+    step = s.episode.step_m
+    screen_step = FLOWN_SCREEN_CELLS * step if screen_step_m is None else float(screen_step_m)
+    if not (math.isfinite(screen_step) and screen_step > 0):
+        raise ValueError(f"screen_step_m must be positive and finite, got {screen_step_m!r}")
+    if abs(screen_step / step - round(screen_step / step)) > 1e-9:
+        raise ValueError(
+            f"screen_step_m must be a whole number of episode.step_m ({step:g} m), "
+            f"got {screen_step_m!r}"
+        )
+    if prune_margin is not None and not (math.isfinite(prune_margin) and prune_margin >= 0):
+        raise ValueError(f"prune_margin must be >= 0 or None, got {prune_margin!r}")
+    if fresh_cell_m is None:
+        fresh_cell_m = oracle(s).cell_m
+    fresh_cell = (float(fresh_cell_m[0]), float(fresh_cell_m[1]))
+    faps_m = fap_paths(s, seed=0)
+    screened: dict[tuple[float, float], float] = {}
+    curves = _settled_curves(s, seed=0)
+
+    def screen(cells: np.ndarray) -> None:
+        cells = np.array([c for c in cells if (float(c[0]), float(c[1])) not in screened])
+        if cells.size == 0:
+            return
+        bound = _settled_cells(s, cells, curves)[0].min(axis=1)
+        order = np.argsort(-bound, kind="stable")
+        for j in order:
+            if prune_margin is not None and len(screened) >= verify:
+                kth = sorted(screened.values(), reverse=True)[verify - 1]
+                if bound[j] * (1.0 + prune_margin) < kth:
+                    break
+            key = (float(cells[j, 0]), float(cells[j, 1]))
+            screened[key] = screen_cell(s, key, faps_m, screen_seeds, LAST_S)[0]
+
+    say(f"flown oracle: screening a {screen_step:g} m grid")
+    screen(_grid(s, screen_step))
+    if refine:
+        top = sorted(screened, key=lambda c: -screened[c])[:verify]
+        near = [
+            (x + dx * step, y + dy * step)
+            for x, y in top
+            for dx in (-1, 0, 1)
+            for dy in (-1, 0, 1)
+            if 0 <= x + dx * step <= s.venue.width_m and 0 <= y + dy * step <= s.venue.height_m
+        ]
+        screen(np.array(near, dtype=float))
+    candidates = sorted(screened, key=lambda c: -screened[c])[:verify]
+    if fresh_cell not in candidates:
+        candidates.append(fresh_cell)
+    verified, results = [], []
+    nodes = balanced_nodes(s)
+    for k, cell in enumerate(candidates):
+        say(f"flown oracle: verifying cell {k + 1}/{len(candidates)} {list(cell)}")
+        runs = [run_episode(s, straight_controller(s, cell), seed) for seed in seeds]
+        per_seed = [float(r["last20s_min_throughput_mbps"]) for r in runs]
+        node_means = {
+            n: float(np.mean([r["last20s_throughput_mbps"][n] for r in runs])) for n in nodes
+        }
+        results.append((float(np.mean(per_seed)), cell, per_seed, node_means))
+        verified.append(
+            {
+                "cell_m": list(cell),
+                "screened_min_throughput_mbps": screened.get(cell),
+                "min_throughput_mbps": float(np.mean(per_seed)),
+                "per_seed_min_throughput_mbps": per_seed,
+                "fresh_oracle_cell": cell == fresh_cell,
+            }
+        )
+    best = max(results, key=lambda r: r[0])
+    return FlownOracleResult(
+        cell_m=best[1],
+        min_throughput_mbps=best[0],
+        per_seed_min_throughput_mbps=best[2],
+        throughputs_mbps=best[3],
+        seeds=seeds,
+        screened_cells=len(screened),
+        verified_cells=verified,
+        nodes=nodes,
     )

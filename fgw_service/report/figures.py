@@ -25,12 +25,13 @@ _ROLE_STYLE = {
     "fap": {"marker": "^", "color": "tab:green"},
     "fgw": {"marker": "o", "color": "tab:blue"},
     "oracle": {"marker": "*", "color": "gold"},
+    "flown_oracle": {"marker": "P", "color": "tab:orange"},
 }
 
 
 @dataclass(frozen=True)
 class NodeMark:
-    """A labelled point on the venue map (a node, or the oracle's cell)."""
+    """A labelled point on the venue map (a node, the oracle's or the flown oracle's cell)."""
 
     label: str
     xy_m: tuple[float, float]
@@ -73,7 +74,13 @@ def plot_trajectories(
         ax.plot(xy[-1, 0], xy[-1, 1], "o", ms=6, color=line.get_color())
     for mark in marks:
         style = _ROLE_STYLE.get(mark.role, _ROLE_STYLE["fap"])
-        ax.plot(*mark.xy_m, ls="none", ms=11 if mark.role == "oracle" else 9, mec="k", **style)
+        ax.plot(
+            *mark.xy_m,
+            ls="none",
+            ms=11 if mark.role in ("oracle", "flown_oracle") else 9,
+            mec="k",
+            **style,
+        )
         ax.annotate(mark.label, mark.xy_m, textcoords="offset points", xytext=(6, 6), fontsize=8)
     margin = 0.05 * max(width_m, height_m)
     ax.set_xlim(-margin, width_m + margin)

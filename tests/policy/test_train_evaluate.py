@@ -89,6 +89,29 @@ def test_evaluate_writes_the_documented_metrics(tmp_path) -> None:
         min(np.mean(v[-20:]) for v in run["throughput_mbps"].values())
     )
     assert run["distance_flown_m"] > 0
+    # the flown oracle, beside the fresh one (whose keys stay as they were)
+    flown = on_disk["oracle"]["flown"]
+    for key in (
+        "cell_m",
+        "min_throughput_mbps",
+        "per_seed_min_throughput_mbps",
+        "throughputs_mbps",
+        "screened_cells",
+        "verified_cells",
+        "method",
+    ):
+        assert key in flown, key
+    assert flown["per_seed_min_throughput_mbps"] and set(flown["throughputs_mbps"]) == {
+        "fgw",
+        "fap",
+    }
+    assert flown["min_throughput_mbps"] == pytest.approx(
+        max(v["min_throughput_mbps"] for v in flown["verified_cells"])
+    )
+    assert any(v["fresh_oracle_cell"] for v in flown["verified_cells"])
+    assert run["last20s_fraction_of_flown_oracle"] == pytest.approx(
+        run["last20s_min_throughput_mbps"] / flown["min_throughput_mbps"]
+    )
     for png in ("trajectories.png", "throughput_equal_snr.png"):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
 
