@@ -290,6 +290,9 @@ class DQNSettings(_Strict):
     exploration_initial_eps: Annotated[float, Field(ge=0, le=1)] = 1.0
     exploration_final_eps: Annotated[float, Field(ge=0, le=1)] = 0.05
     net_arch: list[Annotated[int, Field(ge=1)]] = Field(default_factory=lambda: [64, 32])
+    # n-step returns (SB3 >= 2.5's DQN ``n_steps``): a move's payoff shows in the links seconds
+    # later, and n steps carry it back that many decisions in one update; 1 is plain DQN
+    n_steps: Annotated[int, Field(ge=1, le=100)] = 1
 
 
 class TrainingSettings(_Strict):

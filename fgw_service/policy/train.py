@@ -150,6 +150,7 @@ def train(
             exploration_fraction=dqn.exploration_fraction,
             exploration_initial_eps=dqn.exploration_initial_eps,
             exploration_final_eps=dqn.exploration_final_eps,
+            n_steps=dqn.n_steps,
             policy_kwargs={"net_arch": list(dqn.net_arch)},
             tensorboard_log=str(out / "tb"),
             seed=seed,

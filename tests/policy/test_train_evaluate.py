@@ -63,6 +63,15 @@ def test_training_refuses_to_overwrite_and_resumes(tmp_path) -> None:
     assert again["resumed_from"] == "step_300.zip" and again["timesteps"] == 600
 
 
+def test_n_step_returns_reach_the_trained_model(tmp_path) -> None:
+    s = scenario("asymmetric", length_s=10, dqn={"n_steps": 5, "learning_starts": 100})
+    summary = train(s, tmp_path, timesteps=300, seed=0, n_envs=1, progress=False, command=["x"])
+    assert summary["dqn"]["n_steps"] == 5
+    assert load_policy(tmp_path / "model.zip").n_steps == 5
+    with pytest.raises(ValueError, match=r"training\.dqn\.n_steps"):
+        scenario("asymmetric", dqn={"n_steps": 0})
+
+
 def test_seconds_to_fraction_uses_a_rolling_mean() -> None:
     times = [1, 2, 3, 4, 5, 6]
     assert seconds_to_fraction([0, 10, 0, 9, 9, 9], times, 9.0) == 6.0
