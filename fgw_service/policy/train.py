@@ -24,6 +24,7 @@ import shlex
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -131,7 +132,9 @@ def train(
     dqn = t.dqn
     latest = _latest_checkpoint(ckpt_dir) if resume else None
     if latest is not None:
-        model = DQN.load(latest[1], env=venv, device="cpu")
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")  # as load_policy
+            model = DQN.load(latest[1], env=venv, device="cpu")
         buffer = ckpt_dir / "replay_buffer.pkl"
         if buffer.exists():
             model.load_replay_buffer(buffer)
@@ -236,7 +239,11 @@ def load_policy(path: str | Path):
     if not path.is_file():
         raise ValueError(f"policy {path}: no such file")
     try:
-        return DQN.load(path, device="cpu")
+        with warnings.catch_warnings():
+            # a model saved with n-step returns carries its NStepReplayBuffer, and SB3 warns
+            # on load that n_steps is "ignored": the saved buffer settings keep it
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
+            return DQN.load(path, device="cpu")
     except Exception as exc:  # a corrupt or foreign zip: say so, in one line
         raise ValueError(
             f"policy {path}: cannot load a DQN model ({type(exc).__name__}: {exc})"
