@@ -59,11 +59,17 @@ def test_screen_follows_the_faps_as_they_fly() -> None:
 
 def test_flown_oracle_beats_flying_to_the_fresh_oracle_cell() -> None:
     """The asymmetric scenario's lock-in: flown to, the fresh oracle's cell leaves the
-    Backhaul -> FGW link at HT MCS 1 (11.3 Mbit/s); a cell nearer the Backhaul does better."""
+    Backhaul -> FGW link at HT MCS 1 (11.3 Mbit/s) in every run; nearer the Backhaul about half
+    the runs unlock 16.3 Mbit/s (which ones is the seed's luck, so four seeds)."""
     s = scenario("asymmetric")
     fresh = oracle(s)
     best = flown_oracle(
-        s, seeds=[1, 2], screen_step_m=100.0, screen_seeds=(0,), verify=2, fresh_cell_m=fresh.cell_m
+        s,
+        seeds=[0, 1, 2, 3],
+        screen_step_m=100.0,
+        screen_seeds=(0,),
+        verify=2,
+        fresh_cell_m=fresh.cell_m,
     )
     assert best.min_throughput_mbps <= fresh.min_throughput_mbps * 1.05
     assert best.cell_m != fresh.cell_m
@@ -71,10 +77,11 @@ def test_flown_oracle_beats_flying_to_the_fresh_oracle_cell() -> None:
     to_fresh = [v for v in best.verified_cells if v["fresh_oracle_cell"]]
     assert len(to_fresh) == 1 and to_fresh[0]["cell_m"] == list(fresh.cell_m)
     assert to_fresh[0]["min_throughput_mbps"] < 12.0
-    assert best.min_throughput_mbps > to_fresh[0]["min_throughput_mbps"] + 3.0
+    assert best.min_throughput_mbps > to_fresh[0]["min_throughput_mbps"] + 1.0
+    assert max(best.per_seed_min_throughput_mbps) > 15.0
     assert best.min_throughput_mbps == pytest.approx(np.mean(best.per_seed_min_throughput_mbps))
     assert best.min_throughput_mbps == pytest.approx(min(best.throughputs_mbps.values()))
-    assert best.seeds == [1, 2] and best.screened_cells >= 2
+    assert best.seeds == [0, 1, 2, 3] and best.screened_cells >= 2
 
 
 @pytest.mark.parametrize(
