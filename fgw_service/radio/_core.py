@@ -19,7 +19,11 @@ its per-rate retry counts fitted into 6 ms, the sample table (10 columns), the s
 "slow sample" rule and non-aggregated sample frames, and the statistics update every 50 ms.
 Also ns-3's reporting order on a missed BlockAck (ReportDataFailed, then ReportAmpduTxStatus
 with zero successes), which counts the failed MPDUs against the rate chosen after the first
-step down of the chain.
+step down of the chain, and ns-3's ReportFinalDataFailed for every retransmission whose queue
+lifetime (MaxDelay) expires, at the three moments ns-3 checks lifetimes (a BlockAck marking
+MPDUs for retransmission, the end of an exchange, the start of an access after the TXVECTOR):
+it resets the retry chain and may start a sample, and the next report is booked against that
+rate (WifiMac::NotifyRsmOfExpiredMpdu, BlockAckManager::HandleInFlightMpdu).
 """
 
 from __future__ import annotations
@@ -95,7 +99,13 @@ M_BAR_NOK = 7  # of which the receiver got
 M_NPEND = 8  # MPDUs awaiting retransmission (their sequence numbers are in ``pend``)
 M_NEXT_SEQ = 9  # sequence number of the next new MPDU
 M_QHEAD = 10  # ring index of the oldest new (never sent) packet in ``qt``
-N_MS = 11
+# While a BlockAckReq answers a missed BlockAck, the failed MPDUs of that A-MPDU are still in
+# flight in ns-3 (no lifetime check until the BlockAck to the BlockAckReq): the first
+# ``M_INFL_HEAD`` entries of ``pend`` (its retransmissions) and the last ``M_INFL_TAIL`` (its
+# first transmissions).
+M_INFL_HEAD = 11
+M_INFL_TAIL = 12
+N_MS = 13
 
 #: HT Block Ack window (originator buffer size), MPDUs.
 BA_WINDOW = 64
@@ -481,6 +491,46 @@ def _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail):
 
 
 @njit(cache=True)
+def _expire_range(pend, pend_t, ms, lo, hi, now, max_delay):
+    """Drop the entries of ``pend[lo:hi]`` queued longer than ``max_delay``; returns how many.
+
+    ``WifiMacQueue::TtlExceeded`` / ``WipeAllExpiredMpdus``: the MPDU leaves the queue. The
+    order of the remaining entries is kept.
+    """
+    n_pend = ms[M_NPEND]
+    m = lo
+    n = 0
+    for k in range(lo, n_pend):
+        if k < hi and now - pend_t[k] > max_delay:
+            n += 1
+        else:
+            pend[m] = pend[k]
+            pend_t[m] = pend_t[k]
+            m += 1
+    ms[M_NPEND] = m
+    ms[M_QUEUE] -= n
+    return n
+
+
+@njit(cache=True)
+def _expire_not_in_flight(pend, pend_t, ms, now, max_delay):
+    """Expire the queued retransmissions that are not in flight; returns how many."""
+    return _expire_range(pend, pend_t, ms, ms[M_INFL_HEAD], ms[M_NPEND] - ms[M_INFL_TAIL], now,
+                         max_delay)
+
+
+@njit(cache=True)
+def _schedule_bar(ms):
+    """A discarded MPDU that had been sent moves the Block Ack window: a BlockAckReq follows
+    (``BlockAckManager::HandleDiscardedMpdu``)."""
+    if ms[M_BAR_PENDING] == 0:
+        ms[M_BAR_PENDING] = 1
+        ms[M_BAR_RETRIES] = 0
+        ms[M_BAR_N] = 0
+        ms[M_BAR_NOK] = 0
+
+
+@njit(cache=True)
 def _record_fail(tmp, tmp_t, i, k, n_retx, pend, pend_t, next_seq, qt, qhead, queue_cap):
     """Note the k-th MPDU of the PSDU (sequence number, enqueue time) as failed, at slot i."""
     if k < n_retx:
@@ -573,27 +623,15 @@ def run_link(
             ms[M_QUEUE] = 1
         if access >= t_end:
             return 1
+        n_expired = 0
         if max_delay > 0.0:
-            # WifiMacQueue MaxDelay: MPDUs queued longer are dropped. A dropped MPDU that had
-            # been sent (a retransmission) moves the Block Ack window: BlockAckReq follows.
-            m = 0
-            n_drop = 0
-            for k in range(ms[M_NPEND]):
-                if access - pend_t[k] > max_delay:
-                    n_drop += 1
-                else:
-                    pend[m] = pend[k]
-                    pend_t[m] = pend_t[k]
-                    m += 1
-            if n_drop > 0:
-                ms[M_NPEND] = m
-                ms[M_QUEUE] -= n_drop
-                out[5] += n_drop
-                if ms[M_BAR_PENDING] == 0:
-                    ms[M_BAR_PENDING] = 1
-                    ms[M_BAR_RETRIES] = 0
-                    ms[M_BAR_N] = 0
-                    ms[M_BAR_NOK] = 0
+            # WifiMacQueue MaxDelay: MPDUs queued longer are dropped when the access starts
+            # (WipeAllExpiredMpdus). ns-3 fires the Expired trace for them only after this
+            # transmission has been set up (Simulator::ScheduleNow), so the consequences of a
+            # dropped retransmission -- ReportFinalDataFailed (WifiMac::NotifyRsmOfExpiredMpdu)
+            # and the BlockAckReq -- come after the TXVECTOR has been chosen (below).
+            n_expired = _expire_not_in_flight(pend, pend_t, ms, access, max_delay)
+            out[5] += n_expired
             n_q = ms[M_QUEUE] - ms[M_NPEND]
             while n_q > 0 and access - qt[ms[M_QHEAD] % queue_cap] > max_delay:
                 ms[M_QHEAD] = (ms[M_QHEAD] + 1) % queue_cap
@@ -601,6 +639,11 @@ def run_link(
                 ms[M_QUEUE] -= 1
                 out[5] += 1
             if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
+                if manager == MGR_MINSTREL:
+                    for _ in range(n_expired):
+                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, access)
+                if n_expired > 0:
+                    _schedule_bar(ms)
                 ts[T_NEXT] = access - aifs
                 ms[M_BACKOFF] = 0
                 continue
@@ -618,6 +661,12 @@ def run_link(
         else:
             rate = constant_rate
             aggregate = True
+        if manager == MGR_MINSTREL:
+            # The expired retransmissions of this access, reported now that the rate of this
+            # transmission is set: FindRate may pick another rate (or a sample), and the
+            # outcome of this transmission is then booked against that rate, as in ns-3.
+            for _ in range(n_expired):
+                _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, access)
         u = uniforms
         pos = ms[M_RNG_POS]
         c = ctrl_idx[rate]
@@ -631,7 +680,23 @@ def run_link(
                 ms[M_CW] = cw_min
                 ms[M_BAR_PENDING] = 0
                 ms[M_BAR_RETRIES] = 0
+                # The BlockAck marks the MPDUs still in flight that the receiver missed for
+                # retransmission, after a lifetime check (BlockAckManager::HandleInFlightMpdu):
+                # an expired one is dropped, and one that was already a retransmission (Retry
+                # flag) is reported to Minstrel-HT at once, before the BlockAck's own report.
+                n_fin = 0
+                n_tail_exp = 0
+                if max_delay > 0.0:
+                    tail = ms[M_INFL_TAIL]
+                    n_fin = _expire_range(pend, pend_t, ms, 0, ms[M_INFL_HEAD], end, max_delay)
+                    n_tail_exp = _expire_range(pend, pend_t, ms, ms[M_NPEND] - tail,
+                                               ms[M_NPEND], end, max_delay)
+                    out[5] += n_fin + n_tail_exp
+                ms[M_INFL_HEAD] = 0
+                ms[M_INFL_TAIL] = 0
                 if manager == MGR_MINSTREL:
+                    for _ in range(n_fin):
+                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
                     # The BlockAck answering the BlockAckReq reports the in-flight MPDUs
                     # (HtFrameExchangeManager::ReceiveMpdu -> ReportAmpduTxStatus).
                     _report_ampdu(
@@ -646,6 +711,8 @@ def run_link(
                         ms[M_BAR_N] - ms[M_BAR_NOK],
                         end,
                     )
+                if n_fin + n_tail_exp > 0:
+                    _schedule_bar(ms)
             else:
                 end = access + bar_dur[rate] + sifs + slot + timeout_extra
                 ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
@@ -655,6 +722,8 @@ def run_link(
                 if ms[M_BAR_RETRIES] >= 7:
                     ms[M_BAR_PENDING] = 0
                     ms[M_BAR_RETRIES] = 0
+                    ms[M_INFL_HEAD] = 0
+                    ms[M_INFL_TAIL] = 0
         else:
             out[4] += 1
             # Compose the PSDU: retransmissions first, then new MPDUs, all inside the Block
@@ -739,9 +808,27 @@ def run_link(
                     ms[M_BAR_RETRIES] = 0
                     ms[M_BAR_N] = n
                     ms[M_BAR_NOK] = n_ok
+                    ms[M_INFL_HEAD] = n_fail_retx
+                    ms[M_INFL_TAIL] = n_fail - n_fail_retx
+            n_fin = 0
+            n_new_exp = 0
+            if resp_ok and aggregate and max_delay > 0.0:
+                # BlockAck received: the failed MPDUs go back for retransmission after a
+                # lifetime check (BlockAckManager::NotifyGotBlockAck -> HandleInFlightMpdu ->
+                # WifiMacQueue::TtlExceeded). Expired ones are dropped (and a BlockAckReq
+                # follows); those that were retransmissions already carry the Retry flag and
+                # are reported (ReportFinalDataFailed) before the BlockAck itself.
+                n_fin = _expire_range(pend, pend_t, ms, 0, n_fail_retx, end, max_delay)
+                lo = n_fail_retx - n_fin + n_unsent
+                n_new_exp = _expire_range(pend, pend_t, ms, lo, ms[M_NPEND], end, max_delay)
+                out[5] += n_fin + n_new_exp
+                if n_fin + n_new_exp > 0:
+                    _schedule_bar(ms)
             if manager == MGR_MINSTREL:
                 if aggregate:
                     if resp_ok:
+                        for _ in range(n_fin):
+                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
                         _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, n_ok, n - n_ok, end)
                     else:
                         _report_data_failed(ri, mi)
@@ -751,6 +838,8 @@ def run_link(
                             ms[M_QUEUE] -= n - n_ok
                             _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
                             ms[M_BAR_PENDING] = 0
+                            ms[M_INFL_HEAD] = 0
+                            ms[M_INFL_TAIL] = 0
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
                 else:
                     if resp_ok:
@@ -761,6 +850,18 @@ def run_link(
                             ms[M_QUEUE] -= 1 - n_ok
                             _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
                             _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+        if max_delay > 0.0:
+            if n_expired > 0:
+                _schedule_bar(ms)  # the BlockAckReq for this access's expired retransmissions
+            # The queue is wiped again when the exchange ends (QosTxop::NotifyChannelReleased,
+            # HasFramesToTransmit): retransmissions that expired meanwhile are reported then.
+            n_fin = _expire_not_in_flight(pend, pend_t, ms, end, max_delay)
+            if n_fin > 0:
+                out[5] += n_fin
+                if manager == MGR_MINSTREL:
+                    for _ in range(n_fin):
+                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                _schedule_bar(ms)
         ts[T_NEXT] = end
         ms[M_BACKOFF] = int(u[pos] * (ms[M_CW] + 1))
         pos += 1

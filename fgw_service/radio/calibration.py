@@ -39,7 +39,7 @@ class Reference:
     """One ns-3 reference file: its settings and its rows."""
 
     path: Path
-    kind: str  # "curve", "step" or "path" (step mode along a flown distance)
+    kind: str  # "curve", "step", "path" (step mode along a flown distance) or "static"
     params: LinkParams
     rate_manager: str
     error_model: str
@@ -62,6 +62,10 @@ def read_reference(path: Path) -> Reference:
     kind = "step" if mode.startswith("step") else "curve" if mode.startswith("curve") else mode
     if kind == "step" and "--path=" in header:
         kind = "path"  # a flown distance, not a step (tests/policy/test_rate_memory.py)
+    elif kind == "step":
+        ends = [re.search(rf"--{k}=([-\d.e]+)", header) for k in ("fromM", "toM")]
+        if all(ends) and float(ends[0].group(1)) == float(ends[1].group(1)):
+            kind = "static"  # the step mode without a step: one distance, many runs
     tx = float(_header_value(header, "tx_power_dbm") or 16.0206)
     friis = float(_header_value(header, "friis_frequency_hz") or 5.15e9)
     pd = re.search(r"preamble_detection=(\S+)", header)
@@ -90,14 +94,14 @@ def read_reference(path: Path) -> Reference:
 
 
 def find_references(directory: Path) -> list[Reference]:
-    """Every curve and step reference in ``directory`` (sorted by name)."""
+    """Every curve, step and static multi-run reference in ``directory`` (sorted by name)."""
     refs = []
     for p in sorted(directory.glob("*.csv")):
         try:
             ref = read_reference(p)
         except (ValueError, KeyError):
             continue
-        if ref.kind in ("curve", "step") and ref.rows:
+        if ref.kind in ("curve", "step", "static") and ref.rows:
             refs.append(ref)
     return refs
 
@@ -251,8 +255,9 @@ class StepAgreement:
     """Model vs ns-3 after a distance step.
 
     Times are per run (each run against its own new level: a run that locks into a lower MCS
-    has its own level), averaged over the runs, and floored at one bin. ``*_levels_mbps`` are
-    the per-run new levels (mean of the last 5 s).
+    has its own level), averaged over the runs (ns-3's stalled runs left out, see
+    ``ns3_stalled_runs``), and floored at one bin. ``*_levels_mbps`` are the per-run new levels
+    (mean of the last 5 s).
     """
 
     name: str
@@ -287,9 +292,7 @@ class StepAgreement:
     def ns3_stalled_runs(self) -> list[int]:
         """ns-3 runs whose new level collapsed (below half the best run's) in the MaxDelay
         regime: stalls, not judged (see STALL_FRACTION)."""
-        best = max(self.ns3_levels_mbps)
-        return [i for i, v in enumerate(self.ns3_levels_mbps)
-                if v < STALL_FRACTION * best and best < self.regime_mbps]
+        return _stalled_runs(self.ns3_levels_mbps, self.regime_mbps)
 
     @property
     def levels_ok(self) -> bool:
@@ -304,6 +307,12 @@ class StepAgreement:
             return True
         return all(any(abs(m - n) <= tolerance_mbps(n) for m in self.model_levels_mbps)
                    for n in judged)
+
+
+def _stalled_runs(levels_mbps: list[float], regime_mbps: float) -> list[int]:
+    best = max(levels_mbps)
+    return [i for i, v in enumerate(levels_mbps)
+            if v < STALL_FRACTION * best and best < regime_mbps]
 
 
 def _run_time_and_level(rows: list[tuple[float, float]], at_s: float, bin_s: float
@@ -333,10 +342,73 @@ def compare_step(ref: Reference, runs: int = 10, seed: int = 1) -> StepAgreement
         t, lv = _run_time_and_level(rows, a["at_s"], bin_s)
         mod_t.append(t)
         mod_l.append(lv)
-    finite_n = [x for x in ns3_t if np.isfinite(x)] or [float("inf")]
+    # A stalled ns-3 run (its new level collapsed in the MaxDelay regime) has no response
+    # time to speak of (its "time to 90 %" of nothing is one bin): it is left out of the
+    # time, as it is of the levels (StepAgreement.levels_ok).
+    regime = maxdelay_regime_mbps(ref.params)
+    stalled = set(_stalled_runs(ns3_l, regime))
+    judged_t = [x for i, x in enumerate(ns3_t) if i not in stalled] or ns3_t
+    finite_n = [x for x in judged_t if np.isfinite(x)] or [float("inf")]
     finite_m = [x for x in mod_t if np.isfinite(x)] or [float("inf")]
     return StepAgreement(ref.path.stem, float(np.mean(finite_n)), float(np.mean(finite_m)),
-                         ns3_l, mod_l, maxdelay_regime_mbps(ref.params))
+                         ns3_l, mod_l, regime)
+
+
+@dataclass(frozen=True)
+class StaticAgreement:
+    """Model vs ns-3 on one distance run many times (a ``static`` reference).
+
+    Where Minstrel-HT settles on either of two MCSs, one ns-3 run per distance (the curves) says
+    little about the mean; these references give ns-3's share of each outcome. Levels are per
+    run, over the measured bins (after the reference's warm-up, ``--atS``).
+    """
+
+    name: str
+    distance_m: float
+    ns3_levels_mbps: list[float]
+    model_levels_mbps: list[float]
+
+    @property
+    def ns3_mean_mbps(self) -> float:
+        """Mean over ns-3's runs."""
+        return float(np.mean(self.ns3_levels_mbps))
+
+    @property
+    def model_mean_mbps(self) -> float:
+        """Mean over the model's runs."""
+        return float(np.mean(self.model_levels_mbps))
+
+    @property
+    def ok(self) -> bool:
+        """The means within the static tolerance."""
+        return (abs(self.model_mean_mbps - self.ns3_mean_mbps)
+                <= tolerance_mbps(self.ns3_mean_mbps) + 1e-9)
+
+    @property
+    def outcomes_ok(self) -> bool:
+        """Every ns-3 run's level is within the tolerance of one of the model's runs."""
+        return all(any(abs(m - n) <= tolerance_mbps(n) + 1e-9 for m in self.model_levels_mbps)
+                   for n in self.ns3_levels_mbps)
+
+    def share_below(self, mbps: float) -> tuple[float, float]:
+        """(ns-3, model) share of runs whose level is below ``mbps``."""
+        return (float(np.mean([v < mbps for v in self.ns3_levels_mbps])),
+                float(np.mean([v < mbps for v in self.model_levels_mbps])))
+
+
+def compare_static(ref: Reference, runs: int = 100, seed: int = 1) -> StaticAgreement:
+    """Run the reference's distance ``runs`` times in the model (fresh link per run)."""
+    a = _step_args(ref)
+    warmup = a.get("at_s", 2.0)
+    run_keys = sorted((k for k in ref.rows[0] if k.startswith("mbps_run")),
+                      key=lambda k: int(k[len("mbps_run"):]))
+    ns3 = [float(np.mean([r[k] for r in ref.rows if r["t_start_s"] >= warmup - 1e-9]))
+           for k in run_keys]
+    seconds = int(round(a["seconds"] - warmup))
+    model = [curve(ref.params, [a["from_m"]], seconds=seconds, warmup_s=int(round(warmup)),
+                   rate_manager=ref.rate_manager, error_model=ref.error_model,
+                   seed=seed + k)[0].mean_mbps for k in range(runs)]
+    return StaticAgreement(ref.path.stem, a["from_m"], ns3, model)
 
 
 def markdown_table(directory: Path) -> str:
@@ -345,6 +417,9 @@ def markdown_table(directory: Path) -> str:
              "within target | notes (m) |", "| --- | --- | --- | --- | --- | --- |"]
     step_lines = ["| reference | ns-3 t90 (s) | model t90 (s) | ratio | ns-3 level | "
                   "model level | within x1.5 |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    static_lines = ["| reference | distance | ns-3 runs | ns-3 mean (Mbit/s) | model mean, 100 "
+                    "runs | within target | every ns-3 outcome in the model |",
+                    "| --- | --- | --- | --- | --- | --- | --- |"]
     for ref in find_references(directory):
         p = ref.params
         rssi = "off" if p.min_rssi_dbm is None else f"{p.min_rssi_dbm:g} dBm"
@@ -363,6 +438,12 @@ def markdown_table(directory: Path) -> str:
             lines.append(f"| {ag.name} | {settings} | {ag.distances_m[0]:g}-"
                          f"{ag.distances_m[-1]:g} m | {ag.max_abs_error_mbps:.2f} | "
                          f"{n_ok}/{len(ag.distances_m)} | {'; '.join(notes)} |")
+        elif ref.kind == "static":
+            sa = compare_static(ref)
+            static_lines.append(f"| {sa.name} | {sa.distance_m:g} m | {len(sa.ns3_levels_mbps)} | "
+                                f"{sa.ns3_mean_mbps:.2f} | {sa.model_mean_mbps:.2f} | "
+                                f"{'yes' if sa.ok else 'no'} | "
+                                f"{'yes' if sa.outcomes_ok else 'no'} |")
         else:
             st = compare_step(ref)
             step_lines.append(f"| {st.name} | {st.ns3_time_s:.1f} | {st.model_time_s:.1f} | "
@@ -371,6 +452,8 @@ def markdown_table(directory: Path) -> str:
     out = "\n".join(lines)
     if len(step_lines) > 2:
         out += "\n\n" + "\n".join(step_lines)
+    if len(static_lines) > 2:
+        out += "\n\n" + "\n".join(static_lines)
     return out
 
 

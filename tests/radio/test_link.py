@@ -180,3 +180,27 @@ def test_queue_lifetime_drops_only_on_slow_links():
                   20.0)
     assert off.dropped_by_age == 0
     assert off.throughput_mbps == pytest.approx(slow.throughput_mbps, rel=0.05)
+
+
+def test_expired_retransmissions_book_phantom_successes_on_sample_rates():
+    """ns-3's ReportFinalDataFailed for an expired retransmission (docs/radio.md, behaviour 5).
+
+    At 950 m of the paper's settings (SNR 3.7 dB) MCS 2 cannot deliver anything, yet in about
+    half of the runs it gains a success history: the final-failure report lets FindRate pick it
+    as a sample just before an MCS 1 BlockAck is booked against it. Without the queue lifetime
+    nothing expires and MCS 2 never succeeds.
+    """
+    from fgw_service.radio import _core
+
+    def mcs2_successes(max_delay_s: float) -> list[int]:
+        p = LinkParams(tx_power_dbm=16.0206, min_rssi_dbm=None, queue_max_delay_s=max_delay_s)
+        out = []
+        for seed in range(12):
+            link = Link(p, error_model="yans", seed=seed)
+            link.advance(np.full(100, 950.0), 0.1)
+            out.append(int(link._ri[_core.R_SUCC_HIST, 2]))
+        return out
+
+    with_lifetime = mcs2_successes(0.5)
+    assert 2 <= sum(v > 0 for v in with_lifetime) <= 10, with_lifetime
+    assert mcs2_successes(0.0) == [0] * 12

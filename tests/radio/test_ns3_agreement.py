@@ -9,7 +9,10 @@ Targets (issue 3, item 7):
   agrees when one of up to 40 model runs falls within the tolerance (the same mode as ns-3's
   run); points where the ns-3 run itself stalled are not judged (see docs/radio.md). Both
   exceptions are counted and must stay rare;
-* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's;
+* steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's, and
+  the new levels (after a step Minstrel-HT may stay locked at the slower rate: as often as ns-3);
+* one distance run many times (``static_*``) where ns-3's single curve run is not
+  representative: the mean over the runs within the tolerance, every ns-3 outcome reached;
 * relay (two FAP flows through the FGW with IP forwarding): each flow within the same tolerance.
 
 Each reference file's ``#`` header gives the settings it ran with; the model runs the same.
@@ -21,6 +24,7 @@ import csv
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fgw_service.radio import Link
@@ -29,6 +33,7 @@ from fgw_service.radio.calibration import (
     STALL_FRACTION,
     STEP_TIME_FACTOR,
     compare_curve,
+    compare_static,
     compare_step,
     find_references,
     maxdelay_regime_mbps,
@@ -45,23 +50,19 @@ REFS = find_references(DATA)
 # docs/radio.md but not held to the target.
 CURVES = [r for r in REFS if r.kind == "curve" and r.rate_manager == "minstrel-ht"]
 STEPS = [r for r in REFS if r.kind == "step" and r.rate_manager == "minstrel-ht"]
+STATICS = [r for r in REFS if r.kind == "static" and r.rate_manager == "minstrel-ht"]
 
 
 def test_reference_data_present():
     assert CURVES, f"no ns-3 curve references under {DATA}"
 
 
-#: Known deviations, each explained in docs/radio.md ("Notes on the exceptions"): the model's
-#: MCS 2/3 boundary lies about 0.2 dB (25 m) below ns-3's, so exactly at the boundary ns-3's run
-#: is on MCS 2 while the model is mostly on MCS 3 (ns-3's mode in about 6 % of its runs). Such
-#: a point must still be within twice the tolerance.
-KNOWN_DEVIATIONS = {("curve_yans_16dbm_2412_nopd", 950.0)}
-#: Known deviation of the new level after a step (docs/radio.md, "Steps"): stepping from 950 m
-#: to 550 m at the paper's settings, 3 of ns-3's 5 runs stay locked at MCS 1; the model never
-#: does (0 of 40 runs). The time to 90 % (the issue's target) is still checked.
-KNOWN_STEP_LEVEL_DEVIATIONS = {
-    "step_improve_yans_16dbm_5150_nopd",
-    "step_improve_yans_16dbm_5150_nopd_20runs",  # the same with 20 runs: 6 of ns-3's lock
+#: Curve points whose single ns-3 run fell into a rare outcome, judged instead against a
+#: reference that ran the same distance many times (docs/radio.md, "Notes on the exceptions"):
+#: at 950 m of curve_yans_16dbm_2412_nopd ns-3 settles on MCS 3 in 72 of 80 runs, on MCS 2 in
+#: 8, and the curve's run (RngRun 1) is one of the 8.
+MULTI_RUN_POINTS = {
+    ("curve_yans_16dbm_2412_nopd", 950.0): "static_yans_16dbm_2412_nopd_950m_80runs",
 }
 
 
@@ -73,12 +74,15 @@ def test_static_curve_within_target(ref):
     # calls a point stalled in ns-3's MaxDelay regime (below 11.2 Mbit/s by default).
     assert all(n < maxdelay_regime_mbps(ref.params)
                for n, st in zip(ag.ns3_mbps, ag.ns3_stalled, strict=True) if st)
-    for dd, n, m in zip(ag.distances_m, ag.ns3_mbps, ag.model_mbps, strict=True):
-        if (ref.path.stem, dd) in KNOWN_DEVIATIONS:
-            assert abs(m - n) <= 2 * tolerance_mbps(n), (dd, n, m)
+    for dd, n in zip(ag.distances_m, ag.ns3_mbps, strict=True):
+        if (ref.path.stem, dd) in MULTI_RUN_POINTS:
+            # The curve's run is run 1 of the multi-run reference (same settings, RngRun 1).
+            multi = read_reference(DATA / f"{MULTI_RUN_POINTS[ref.path.stem, dd]}.csv")
+            assert multi.kind == "static" and compare_static(multi, runs=1).ns3_levels_mbps[
+                0] == pytest.approx(n, abs=0.05), (dd, n)
     bad = [(dd, round(n, 2), round(m, 2), round(tolerance_mbps(n), 2))
            for dd, n, m in zip(ag.distances_m, ag.ns3_mbps, ag.model_mbps, strict=True)
-           if dd in ag.failures and (ref.path.stem, dd) not in KNOWN_DEVIATIONS]
+           if dd in ag.failures and (ref.path.stem, dd) not in MULTI_RUN_POINTS]
     assert not bad, f"{ref.path.name}: (distance, ns-3, model, tolerance) outside target: {bad}"
     # With the preamble-detection cliff, the coverage edge is sharp in both: one step beyond
     # ns-3's edge the model must not carry traffic either.
@@ -96,11 +100,56 @@ def test_step_response_time_within_factor(ref):
     st = compare_step(ref)
     assert st.ok, (f"{ref.path.name}: time to 90 % ns-3 {st.ns3_time_s:.2f} s, model "
                    f"{st.model_time_s:.2f} s (ratio {st.ratio:.2f}, target x{STEP_TIME_FACTOR})")
-    if ref.path.stem in KNOWN_STEP_LEVEL_DEVIATIONS:
-        return
     assert st.levels_ok, (f"{ref.path.name}: new levels per run ns-3 "
                           f"{[round(x, 1) for x in st.ns3_levels_mbps]}, model "
                           f"{[round(x, 1) for x in st.model_levels_mbps]}")
+
+
+def test_static_references_exist_for_the_multi_run_points():
+    assert {r.path.stem for r in STATICS} >= set(MULTI_RUN_POINTS.values())
+
+
+@pytest.mark.parametrize("ref", STATICS, ids=[r.path.stem for r in STATICS])
+def test_static_multi_run_within_target(ref):
+    sa = compare_static(ref)
+    assert sa.ok, (f"{ref.path.name}: mean over runs ns-3 {sa.ns3_mean_mbps:.2f}, model "
+                   f"{sa.model_mean_mbps:.2f} Mbit/s")
+    # Both of Minstrel-HT's outcomes, as in ns-3 (a run each way at least).
+    assert sa.outcomes_ok, (sorted(set(round(x, 1) for x in sa.ns3_levels_mbps)),
+                            sorted(set(round(x, 1) for x in sa.model_levels_mbps)))
+
+
+#: a run "stays locked" at MCS 1 after the 950 -> 550 m step when its last 10 s average below
+#: this (MCS 1 gives 11.3 Mbit/s, MCS 2 17.0)
+LOCKED_BELOW_MBPS = 14.0
+
+
+def test_lock_in_after_the_paper_step_as_often_as_in_ns3():
+    """950 m -> 550 m at the paper's settings: the share of runs that stay at MCS 1.
+
+    The lock comes from MCS 2's success history at 950 m, which ns-3 builds by booking the
+    BlockAck of an MCS 1 A-MPDU against a sample rate that ReportFinalDataFailed (an expired
+    retransmission) has just chosen (docs/radio.md, "Steps"). ns-3 runs that stalled before the
+    step (seconds without delivery: the BlockAckReq stall the model does not reproduce) never
+    lock and are left out.
+    """
+    ref = read_reference(DATA / "step_improve_yans_16dbm_5150_nopd_20runs.csv")
+    a = {k: float(v) for k, v in re.findall(r"--(fromM|toM|atS|seconds)=([-\d.]+)", ref.command)}
+    keys = [k for k in ref.rows[0] if k.startswith("mbps_run")]
+    before = [r for r in ref.rows if r["t_start_s"] < a["atS"]]
+    judged = [k for k in keys if min(r[k] for r in before) >= COVERAGE_MBPS]
+    assert len(judged) >= 10
+    ns3_locked = sum(sum(r[k] for r in ref.rows[-10:]) / 10 < LOCKED_BELOW_MBPS
+                     for k in judged) / len(judged)
+    finals = []  # per run: the mean of the last 10 s of the reference's 30 s
+    for seed in range(40):
+        link = Link(ref.params, error_model=ref.error_model, seed=seed)
+        link.advance(np.full(round(10 * a["atS"]), a["fromM"]), 0.1)
+        link.advance(np.full(round(10 * (a["seconds"] - a["atS"] - 10)), a["toM"]), 0.1)
+        finals.append(link.advance(np.full(100, a["toM"]), 0.1).throughput_mbps)
+    model_locked = sum(v < LOCKED_BELOW_MBPS for v in finals) / len(finals)
+    # binomial shares of 12-20 and 40 runs: a standard deviation of at most 0.16 together
+    assert abs(model_locked - ns3_locked) <= 0.25, (ns3_locked, model_locked)
 
 
 RELAYS = sorted(DATA.glob("relay_*.csv"))

@@ -94,6 +94,14 @@ JOBS: tuple[Job, ...] = (
            "--txPowerDbm=20", "--friisFrequencyHz=2.412e9", "--minRssiDbm=none"),
     _curve("curve_yans_16dbm_2412_nopd", "as curve_16dbm_2412_nopd with YansErrorRateModel",
            "--friisFrequencyHz=2.412e9", "--minRssiDbm=none", "--errorModel=yans"),
+    # One distance of curve_yans_16dbm_2412_nopd run 80 times (RngRun 1..80; the step mode with
+    # no step): at 950 m Minstrel-HT settles on MCS 3 or MCS 2, and the curve's single run
+    # (RngRun 1) is one of the few on MCS 2 (docs/radio.md, "Notes on the exceptions").
+    Job("static_yans_16dbm_2412_nopd_950m_80runs",
+        ("--mode=step", "--friisFrequencyHz=2.412e9", "--minRssiDbm=none", "--errorModel=yans",
+         "--fromM=950", "--toM=950", "--atS=2", "--seconds=12", "--binS=1", "--runs=80"),
+        "as curve_yans_16dbm_2412_nopd at 950 m only, 80 runs (no step: a static link; "
+        "warm-up 2 s, then 10 one-second bins as the curve)"),
     _curve("curve_ideal_16dbm_2412_nopd", "as curve_16dbm_2412_nopd with IdealWifiManager",
            "--friisFrequencyHz=2.412e9", "--minRssiDbm=none", "--rateManager=ideal"),
     _curve("curve_ideal_default", "as curve_default with IdealWifiManager",
