@@ -31,10 +31,16 @@ ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"
 
 
-def scenario_with(name: str, tmp_path: Path, **service: Any) -> tuple[Scenario, Path]:
-    """A paper scenario with its ``service`` block set (short timeouts for the tests); also
-    written to ``tmp_path`` so that a SITL subprocess can read the same file."""
+def scenario_with(
+    name: str, tmp_path: Path, fgw_start_m: tuple[float, float] | None = None, **service: Any
+) -> tuple[Scenario, Path]:
+    """A paper scenario with its ``service`` block set (short timeouts for the tests), and
+    the FGW starting at ``fgw_start_m`` if given; also written to ``tmp_path`` so that a SITL
+    subprocess can read the same file."""
     data = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text())
+    if fgw_start_m is not None:
+        fgw = next(n for n in data["nodes"] if n["role"] == "fgw")
+        fgw["position_m"] = [float(fgw_start_m[0]), float(fgw_start_m[1])]
     data["service"] = {
         "heartbeat_timeout_s": 1.0,
         "position_timeout_s": 1.0,

@@ -315,13 +315,17 @@ def test_demo_command_writes_record_figures_and_summary(tmp_path, tiny_policy):
     assert again["last20s_min_throughput_mbps"] == summary["last20s_min_throughput_mbps"]
 
 
-def test_model_metrics_source_flies_too(tmp_path, sitl_factory, oracle_asymmetric):
+def test_model_metrics_source_flies_too(tmp_path, sitl_factory):
     """With ``--metrics model`` the daemon runs the radio model on the telemetry positions; its
-    throughput agrees with the SITL's published radio (same model, same positions) in
-    distribution: the means over the flight within 15 %."""
-    scenario, path = scenario_with("asymmetric", tmp_path)
+    throughput agrees with the SITL's published radio (same model, same positions): the means
+    over the flight within 15 %.
+
+    The flight stays inside one MCS band of each link (Backhaul 566 -> 530 m, FAP 849 -> 884 m,
+    both HT MCS 2): across a band's edge two copies of Minstrel-HT may settle on different
+    rates (its memory, tests/policy/test_rate_memory.py), and then no two runs need agree."""
+    scenario, path = scenario_with("asymmetric", tmp_path, fgw_start_m=(400.0, 400.0))
     sitl = sitl_factory(path, 2, speedup=10.0, log_dir=tmp_path / "sitl")
-    policy = TowardsPolicy(scenario, oracle_asymmetric.cell_m)
+    policy = TowardsPolicy(scenario, (375.0, 375.0))
     daemon = DaemonThread(
         scenario, policy, sitl.endpoints(), tmp_path / "log", duration_s=30, metrics="model"
     )
