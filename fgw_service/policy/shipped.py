@@ -1,4 +1,4 @@
-"""The policies shipped inside the package, one per paper scenario (see docs/policies.md)."""
+"""The policies shipped inside the package, one per paper scenario (see docs/policy.md, "Shipped policies")."""
 
 from __future__ import annotations
 
