@@ -1,4 +1,7 @@
-"""The policies shipped inside the package, one per paper scenario (see docs/policy.md, "Shipped policies")."""
+"""The policies shipped inside the package, one per paper scenario.
+
+How each was made, and how well it does: docs/policy.md, "Shipped policies".
+"""
 
 from __future__ import annotations
 
