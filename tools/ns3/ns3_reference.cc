@@ -1438,8 +1438,24 @@ main(int argc, char** argv)
     }
     if (mode == "step")
     {
-        return ModeStep(s, fromM, toM, atS, seconds, binS, runs, run, ParsePath(pathText),
-                        pathDtS, out, cmdline);
+        std::vector<std::pair<double, double>> path;
+        try
+        {
+            path = ParsePath(pathText);
+        }
+        catch (const std::exception& e)
+        {
+            std::cerr << "--path: cannot read '" << pathText << "' (" << e.what()
+                      << "); expected t_s:distance_m,t_s:distance_m,...\n";
+            return 2;
+        }
+        if (!(pathDtS > 0))
+        {
+            std::cerr << "--pathDtS must be > 0, not " << pathDtS << "\n";
+            return 2;
+        }
+        return ModeStep(s, fromM, toM, atS, seconds, binS, runs, run, path, pathDtS, out,
+                        cmdline);
     }
     if (mode == "relay")
     {
