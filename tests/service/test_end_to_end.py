@@ -229,12 +229,13 @@ def shipped_demo(tmp_path_factory) -> tuple[dict, float]:
 @needs_shipped
 def test_demo_with_the_shipped_policy_flies_as_the_env_evaluation(shipped_demo, asymmetric):
     """The shipped DQN flown by the daemon through the SITL ends where one of the env's
-    evaluation runs of the same policy ends (within one 25 m cell) with that run's last-20 s
-    minimum throughput (within 10 %), in under two minutes.
+    evaluation runs of the same policy ends (within two 25 m cells, the runaway rule's lead)
+    with that run's last-20 s minimum throughput (within 10 %), in under two minutes.
 
     One of several: the policy reads the links' throughput, and which rate Minstrel-HT settles
     on after a move is a lottery (tests/policy/test_rate_memory.py), so the SITL's links and
-    the env's draw their own outcomes; five seeds cover the policy's usual ends."""
+    the env's draw their own outcomes; twelve seeds cover the policy's usual ends (the shipped
+    rate-aware policy has about five, docs/policy.md)."""
     from fgw_service.policy.evaluate import policy_controller, run_episode
     from fgw_service.policy.train import load_policy
 
@@ -244,12 +245,12 @@ def test_demo_with_the_shipped_policy_flies_as_the_env_evaluation(shipped_demo, 
     ours_xy = np.array(summary["final_fgw_position_m"][:2])
     ours = summary["last20s_min_throughput_mbps"]
     ends = []
-    for seed in range(5):
+    for seed in range(12):
         env = run_episode(asymmetric, policy, seed=seed)
         gap = float(np.hypot(*(ours_xy - env["final_position_m"])))
         theirs = env["last20s_min_throughput_mbps"]
         ends.append((round(gap, 1), round(theirs, 2)))
-        if gap <= 25.0 and abs(ours - theirs) <= 0.1 * theirs:
+        if gap <= 50.0 and abs(ours - theirs) <= 0.1 * theirs:
             return
     raise AssertionError(f"demo ended at {ours_xy.tolist()} with {ours:.2f} Mbit/s; env runs "
                          f"(distance to it m, Mbit/s): {ends}")
