@@ -259,11 +259,11 @@ def test_demo_with_the_shipped_policy_flies_as_the_env_evaluation(shipped_demo, 
 @needs_shipped
 @pytest.mark.xfail(
     strict=True,
-    reason="the shipped asymmetric DQN (150k steps) ends at (400-425, 300-325), 140-180 m "
-    "from the oracle cell, at 67 % of the oracle's minimum throughput in the env's own "
-    "evaluation too (fgw-service evaluate): the Backhaul link's Minstrel-HT lock-in at MCS 1, "
-    "which ns-3 shows too; the best straight flight reaches 86 % (the flown oracle, "
-    "docs/service.md); strict, so this fails once a policy meets the bar",
+    reason="the shipped asymmetric DQN (rate-aware) reaches ~98 % of the oracle's minimum "
+    "throughput but ends about 120 m from the oracle cell, in another cell of the oracle's "
+    "optimal plateau: near the oracle cell a flown FGW's Backhaul link stays at Minstrel-HT's "
+    "MCS 1 (67 %), as in ns-3 (docs/service.md); strict, so this fails once a policy meets "
+    "the bar",
 )
 def test_demo_with_the_shipped_policy_meets_the_oracle_bar(shipped_demo):
     """The issue's bar: within 50 m of the oracle cell, at least 90 % of its minimum throughput."""
