@@ -74,9 +74,9 @@ def test_asymmetric_reaches_the_oracle_cell_and_flies_like_the_env(
 ):
     """Through the SITL (its own process, its own radio), a policy heading for the oracle cell
     ends within 50 m of it, and every balanced node's last-20 s throughput is within 10 % of what
-    the same policy gets in the training env (in one of six env runs: a link's level after the
-    move is bimodal, Minstrel-HT settling at MCS 1 or 2 by chance): the daemon flies what
-    training flew.
+    the same policy gets in the training env (in one of twelve env runs: a link's level after
+    the move is bimodal, Minstrel-HT settling at MCS 1 or 2 by chance; the FAP link stays at
+    MCS 1 in about one run of four, 3 of seeds 0-11): the daemon flies what training flew.
 
     The issue's 90 %-of-oracle throughput bar is checked with the shipped DQN
     (``test_demo_with_the_shipped_policy``): flown straight in from the start, the Backhaul
@@ -91,7 +91,7 @@ def test_asymmetric_reaches_the_oracle_cell_and_flies_like_the_env(
     flight = load_flight(daemon.record_path)
     summary = summarize(flight, oracle_asymmetric.as_dict())
     assert summary["distance_to_oracle_cell_m"] <= 50.0, summary
-    envs = _env_flights(scenario, oracle_asymmetric.cell_m, 70, range(6))
+    envs = _env_flights(scenario, oracle_asymmetric.cell_m, 70, range(12))
     for node, value in summary["last20s_throughput_mbps"].items():
         assert any(abs(value - e[node]) <= 0.1 * e[node] for e in envs), (node, value, envs)
     decisions = flight["decisions"]
