@@ -8,7 +8,6 @@ import os
 # client speaks MAVLink 1 (no extension fields such as mission_type).
 os.environ["MAVLINK20"] = "1"
 
-import socket  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
@@ -19,6 +18,7 @@ import pytest  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from fgw_service.config import load_scenario  # noqa: E402
+from fgw_service.service.demo import free_base_port as _free_ports  # noqa: E402
 from sitl.cli import build_server  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,24 +26,8 @@ ASYMMETRIC = ROOT / "configs" / "asymmetric.yaml"
 
 
 def free_base_port(n: int = 3) -> int:
-    """A base port P such that P, P + 10, ... P + 10 (n - 1) are free UDP ports on loopback."""
-    for _ in range(200):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            s.bind(("127.0.0.1", 0))
-            base = s.getsockname()[1]
-        if base + 10 * n > 65535:
-            continue
-        ok = True
-        for i in range(n):
-            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as t:
-                try:
-                    t.bind(("127.0.0.1", base + 10 * i))
-                except OSError:
-                    ok = False
-                    break
-        if ok:
-            return base
-    raise RuntimeError("no free port range")
+    """A base port for ``n`` vehicles (three by default): the demo's own search."""
+    return _free_ports(n)
 
 
 class RunningSitl:
