@@ -12,12 +12,12 @@ not only where it ends.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fgw_service.radio.calibration import read_reference
 from fgw_service.world import make_link
 from tests.policy.conftest import scenario
 
@@ -26,16 +26,15 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "ns3"
 LOCKED_BELOW_MBPS = 14.0
 
 
-def _ns3(name: str) -> tuple[list[float], dict[str, str]]:
-    """Per-run final levels (mean of the last 10 one-second bins) and the command's options."""
-    lines = (DATA / f"{name}.csv").read_text(encoding="utf-8").splitlines()
-    command = next(ln for ln in lines if ln.startswith("# command:"))
-    options = dict(
-        a[2:].split("=", 1) for a in command.split()[3:] if a.startswith("--") and "=" in a
-    )
-    rows = list(csv.DictReader(ln for ln in lines if not ln.startswith("#")))
-    runs = [k for k in rows[0] if k.startswith("mbps_run")]
-    return [float(np.mean([float(r[k]) for r in rows[-10:]])) for k in runs], options
+def _ns3(name: str) -> tuple[list[float], dict[str, str], float]:
+    """Per-run final levels (mean of the last 10 one-second bins), the command's options and
+    the transmit power of one reference file."""
+    ref = read_reference(DATA / f"{name}.csv")
+    runs = [k for k in ref.rows[0] if k.startswith("mbps_run")]
+    finals = [float(np.mean([r[k] for r in ref.rows[-10:]])) for k in runs]
+    flags = [a[2:] for a in ref.command.split() if a.startswith("--") and "=" in a]
+    options = dict(f.split("=", 1) for f in flags)
+    return finals, options, ref.params.tx_power_dbm
 
 
 def _distance_at(options: dict[str, str]):
@@ -73,10 +72,8 @@ def _model_finals(name: str, options: dict[str, str], link_index: int, seeds: in
     ],
 )
 def test_links_that_arrive_lock_as_often_as_in_ns3(name: str, link_index: int) -> None:
-    ns3, options = _ns3(name)
-    assert float(options.get("txPowerDbm", "16.0206")) == pytest.approx(
-        scenario("asymmetric").links[link_index].tx_power_dbm
-    )
+    ns3, options, tx_power_dbm = _ns3(name)
+    assert tx_power_dbm == pytest.approx(scenario("asymmetric").links[link_index].tx_power_dbm)
     model = _model_finals(name, options, link_index, seeds=20)
     ns3_locked = np.mean([v < LOCKED_BELOW_MBPS for v in ns3])
     model_locked = np.mean([v < LOCKED_BELOW_MBPS for v in model])
