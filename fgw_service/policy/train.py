@@ -132,9 +132,7 @@ def train(
     dqn = t.dqn
     latest = _latest_checkpoint(ckpt_dir) if resume else None
     if latest is not None:
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")  # as load_policy
-            model = DQN.load(latest[1], env=venv, device="cpu")
+        model = _load_dqn(latest[1], env=venv)
         buffer = ckpt_dir / "replay_buffer.pkl"
         if buffer.exists():
             model.load_replay_buffer(buffer)
@@ -231,19 +229,23 @@ def _versions() -> dict[str, Any]:
     }
 
 
-def load_policy(path: str | Path):
-    """Load a trained DQN for inference on the CPU; ValueError naming the path if it cannot."""
+def _load_dqn(path: str | Path, env=None):
+    """``DQN.load`` on the CPU. A model saved with n-step returns carries its NStepReplayBuffer,
+    and SB3 warns on load that ``n_steps`` is "ignored": the saved buffer settings keep it."""
     from stable_baselines3 import DQN
 
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
+        return DQN.load(path, env=env, device="cpu")
+
+
+def load_policy(path: str | Path):
+    """Load a trained DQN for inference on the CPU; ValueError naming the path if it cannot."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"policy {path}: no such file")
     try:
-        with warnings.catch_warnings():
-            # a model saved with n-step returns carries its NStepReplayBuffer, and SB3 warns
-            # on load that n_steps is "ignored": the saved buffer settings keep it
-            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
-            return DQN.load(path, device="cpu")
+        return _load_dqn(path)
     except Exception as exc:  # a corrupt or foreign zip: say so, in one line
         raise ValueError(
             f"policy {path}: cannot load a DQN model ({type(exc).__name__}: {exc})"
