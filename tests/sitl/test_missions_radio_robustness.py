@@ -189,15 +189,33 @@ def test_garbage_floods_and_foreign_sysids_survived(sitl, caplog):
     for _ in range(1000):  # a flood of requests and of commands for another system
         c.mav.param_request_list_send(1, 1)
         c.command(400, 1, target_system=9)
+    # A repeated PARAM_REQUEST_LIST restarts the list (ArduPilot), it does not queue another: at
+    # most one list per tick that read requests (about ten), never a thousand lists.
+    n_params = len(sitl.server.vehicles[0].params.specs)
+    index = [m.param_index for m in c.collect("PARAM_VALUE", 1.0)]
+    assert index[-n_params:] == list(range(n_params)), index[-n_params:]
+    assert index.count(0) < 250, f"{index.count(0)} parameter lists for 1000 requests"
+
+    def state() -> str:  # what the SITL was doing, should a reply be missing
+        v = sitl.server.vehicles[0]
+        ep = sitl.server.endpoints[0]
+        return (f"SITL thread alive {sitl.thread.is_alive()}, {sitl.server.ticks} ticks, "
+                f"sim {sitl.server.world.time_s:.2f} s, peers {list(ep.peers)}, "
+                f"drops {dict(ep.drops)}, send errors {ep.send_errors}, "
+                f"counters {dict(v.counters)}, "
+                f"outbox {len(v.outbox)}, param queue {len(v._param_queue)}")
+
     # still flying the clock and answering
     t0 = c.wait("HEARTBEAT", timeout=2)
-    assert t0 is not None
+    assert t0 is not None, state()
     c.command(512, MAV.MAVLINK_MSG_ID_SYSTEM_TIME)
     s1 = c.wait("SYSTEM_TIME", timeout=3)
+    assert s1 is not None, state()
     time.sleep(0.5)
     c.drain()
     c.command(512, MAV.MAVLINK_MSG_ID_SYSTEM_TIME)
     s2 = c.wait("SYSTEM_TIME", timeout=3)
+    assert s2 is not None, state()
     assert s2.time_boot_ms > s1.time_boot_ms + 5000
     ack = c.command_ack(400, 1)
     assert ack is not None and ack.result == MAV.MAV_RESULT_ACCEPTED
