@@ -62,6 +62,7 @@ __all__ = [
     "SitlSettings",
     "RewardSettings",
     "DQNSettings",
+    "ValidationSettings",
     "TrainingSettings",
     "Scenario",
     "load_scenario",
@@ -295,6 +296,17 @@ class DQNSettings(_Strict):
     n_steps: Annotated[int, Field(ge=1, le=100)] = 1
 
 
+class ValidationSettings(_Strict):
+    """Model selection during training: at every checkpoint the greedy policy flies ``episodes``
+    episodes from the evaluation's fixed start, on seeds ``first_seed`` on (apart from the
+    evaluation's 0..N-1), and ``model.zip`` is the checkpoint with the best mean last-20 s
+    minimum throughput, the evaluation's headline figure. DQN's greedy policy can drift away
+    from a good one late in training; this keeps the good one."""
+
+    episodes: Annotated[int, Field(ge=1, le=50)] = 3
+    first_seed: Annotated[int, Field(ge=0)] = 1000
+
+
 class TrainingSettings(_Strict):
     """How ``fgw-service train`` runs by default."""
 
@@ -303,6 +315,9 @@ class TrainingSettings(_Strict):
     seed: Annotated[int, Field(ge=0)] = 0
     checkpoint_every_steps: Annotated[int, Field(ge=1)] = 10_000
     dqn: DQNSettings = DQNSettings()
+    # null: model.zip is the final state (the paper's configs); a block: the best validated
+    # checkpoint (ValidationSettings)
+    validation: ValidationSettings | None = None
 
 
 class IfaceLinkSettings(_Strict):

@@ -2,12 +2,15 @@
 
 ``fgw-service train CONFIG --out DIR`` writes into DIR:
 
-* ``model.zip``: the final policy (load with :func:`load_policy`);
+* ``model.zip``: the final policy (load with :func:`load_policy`), or, with a
+  ``training.validation`` block, the checkpoint whose greedy policy validated best;
 * ``config.yaml``: the exact scenario trained on, every default filled in;
 * ``command.txt``: the command line that made it;
-* ``summary.json``: timesteps, wall time, hyperparameters, versions, episode rewards;
+* ``summary.json``: timesteps, wall time, hyperparameters, versions, episode rewards, and the
+  validation of every checkpoint with the one selected;
 * ``checkpoints/``: periodic ``step_<N>.zip`` models and the replay buffer, written atomically
-  (a temporary file renamed into place), which ``--resume`` continues from;
+  (a temporary file renamed into place), which ``--resume`` continues from, and
+  ``validation.json``, the validations so far;
 * ``tb/``: TensorBoard logs.
 
 Every DQN hyperparameter comes from the scenario's ``training.dqn`` block, none from SB3's
@@ -34,7 +37,7 @@ import yaml
 from fgw_service import __version__
 from fgw_service.config import Scenario
 
-__all__ = ["TrainResult", "train", "load_policy", "atomic_write_text"]
+__all__ = ["TrainResult", "train", "validate", "load_policy", "atomic_write_text"]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
 
@@ -160,6 +163,19 @@ def train(
         )
 
     episode_rewards: list[float] = []
+    validation_file = ckpt_dir / "validation.json"
+    validations: list[dict] = []
+    if latest is not None and validation_file.exists():
+        validations = json.loads(validation_file.read_text())
+
+    def _validate(step: int) -> None:
+        if t.validation is None or any(v["step"] == step for v in validations):
+            return
+        validations.append({"step": step, **validate(scenario, model, t.validation)})
+        atomic_write_text(validation_file, json.dumps(validations, indent=1) + "\n")
+
+    if latest is not None:  # the loaded model is that checkpoint: validated if it was not yet
+        _validate(latest[0])
 
     class _Checkpoints(BaseCallback):
         def _on_step(self) -> bool:
@@ -170,6 +186,7 @@ def train(
                 step = self.num_timesteps
                 _atomic_save(self.model.save, ckpt_dir / f"step_{step}.zip")
                 _atomic_save(self.model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+                _validate(step)
             return True
 
     done_before = model.num_timesteps
@@ -190,8 +207,16 @@ def train(
     # the newest checkpoint is always the latest state, so --resume continues from it
     _atomic_save(model.save, ckpt_dir / f"step_{model.num_timesteps}.zip")
     _atomic_save(model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+    selected = None
     if not interrupted:
-        _atomic_save(model.save, out / "model.zip")
+        _validate(int(model.num_timesteps))
+        if validations:
+            # the best mean; on a tie the earlier checkpoint
+            selected = max(validations, key=lambda v: (v["mean_last20s_min_mbps"], -v["step"]))
+            best = ckpt_dir / f"step_{selected['step']}.zip"
+            _atomic_save(lambda tmp: Path(tmp).write_bytes(best.read_bytes()), out / "model.zip")
+        else:
+            _atomic_save(model.save, out / "model.zip")
     venv.close()
     summary = TrainResult(
         scenario=scenario.name,
@@ -206,6 +231,9 @@ def train(
         dqn=dqn.model_dump(),
         episodes=len(episode_rewards),
         last_episode_rewards=episode_rewards[-10:],
+        validation=None if t.validation is None else t.validation.model_dump(),
+        validations=validations,
+        selected_step=None if selected is None else selected["step"],
         command=shlex.join(cmd),
         versions=_versions(),
     )
@@ -213,6 +241,22 @@ def train(
     if interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+def validate(scenario: Scenario, model, settings) -> dict[str, Any]:
+    """Fly ``model``'s greedy policy from the fixed start on the validation seeds: the mean,
+    and each episode's, last-20 s minimum throughput over the balanced nodes (Mbit/s)."""
+    from fgw_service.policy.evaluate import policy_controller, run_episode
+
+    seeds = range(settings.first_seed, settings.first_seed + settings.episodes)
+    values = [
+        run_episode(scenario, policy_controller(model), seed)["last20s_min_throughput_mbps"]
+        for seed in seeds
+    ]
+    return {
+        "mean_last20s_min_mbps": round(sum(values) / len(values), 4),
+        "last20s_min_mbps": [round(v, 4) for v in values],
+    }
 
 
 def _versions() -> dict[str, Any]:

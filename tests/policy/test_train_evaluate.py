@@ -6,11 +6,13 @@ import json
 
 import numpy as np
 import pytest
+import yaml
 
 from fgw_service.cli import main
+from fgw_service.config import parse_scenario
 from fgw_service.policy.env import PositioningEnv
 from fgw_service.policy.evaluate import evaluate, seconds_to_fraction
-from fgw_service.policy.train import load_policy, train
+from fgw_service.policy.train import load_policy, train, validate
 from tests.conftest import CONFIGS
 from tests.policy.conftest import scenario
 
@@ -70,6 +72,35 @@ def test_n_step_returns_reach_the_trained_model(tmp_path) -> None:
     assert load_policy(tmp_path / "model.zip").n_steps == 5
     with pytest.raises(ValueError, match=r"training\.dqn\.n_steps"):
         scenario("asymmetric", dqn={"n_steps": 0})
+
+
+def test_validation_keeps_the_best_checkpoint(tmp_path) -> None:
+    """With ``training.validation`` model.zip is the checkpoint whose greedy policy flew best on
+    the validation seeds, each checkpoint's figure is that checkpoint's own, and --resume keeps
+    the validations made before it."""
+    data = yaml.safe_load((CONFIGS / "asymmetric.yaml").read_text(encoding="utf-8"))
+    data["episode"]["length_s"] = 25
+    data["training"].update(checkpoint_every_steps=200, validation={"episodes": 1, "first_seed": 7})
+    data["training"]["dqn"].update(learning_starts=100, exploration_fraction=0.5)
+    s = parse_scenario(data, source="asymmetric.yaml")
+    train(s, tmp_path, timesteps=600, seed=0, n_envs=1, progress=False, command=["x"])
+    summary = train(
+        s, tmp_path, timesteps=1000, seed=0, n_envs=1, resume=True, progress=False, command=["x"]
+    )
+    vals = summary["validations"]
+    assert [v["step"] for v in vals] == [200, 400, 600, 800, 1000]
+    for v in vals[::2]:  # the recorded figure is that checkpoint's, on seed 7
+        model = load_policy(tmp_path / "checkpoints" / f"step_{v['step']}.zip")
+        again = validate(s, model, s.training.validation)
+        assert again["last20s_min_mbps"] == pytest.approx(v["last20s_min_mbps"], abs=1e-3)
+    best = max(v["mean_last20s_min_mbps"] for v in vals)
+    chosen = next(v for v in vals if v["mean_last20s_min_mbps"] == best)
+    assert summary["selected_step"] == chosen["step"]
+    selected = tmp_path / "checkpoints" / f"step_{chosen['step']}.zip"
+    assert (tmp_path / "model.zip").read_bytes() == selected.read_bytes()
+    with pytest.raises(ValueError, match=r"training\.validation\.episodes"):
+        data["training"]["validation"] = {"episodes": 0}
+        parse_scenario(data, source="asymmetric.yaml")
 
 
 def test_seconds_to_fraction_uses_a_rolling_mean() -> None:
