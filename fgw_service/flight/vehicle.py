@@ -177,6 +177,38 @@ def _positive_rate(value: float, name: str) -> float:
     return float(value)
 
 
+
+def _trapezoid(distance_m: float, span_s: float, accel_mps2: float) -> tuple[float, float] | None:
+    """A leg's speed profile that starts and ends at rest: (cruise speed, time to reach it) for
+    ``distance_m`` in ``span_s`` at ``accel_mps2``, or None (constant speed) when the leg is a
+    hover or too fast for the braking to fit."""
+    if distance_m < 1e-6 or span_s <= 0.0 or accel_mps2 <= 0.0:
+        return None
+    disc = (accel_mps2 * span_s) ** 2 - 4.0 * accel_mps2 * distance_m
+    if disc < 0.0:
+        return None
+    cruise = 0.5 * (accel_mps2 * span_s - math.sqrt(disc))
+    return cruise, cruise / accel_mps2
+
+
+def _leg_progress(
+    profile: tuple[float, float] | None, tau_s: float, span_s: float
+) -> tuple[float, float]:
+    """The fraction of a leg done ``tau_s`` into it, and its rate of change (1/s)."""
+    if profile is None:
+        return tau_s / span_s, 1.0 / span_s
+    cruise, ramp = profile
+    accel = cruise / ramp
+    distance = cruise * (span_s - ramp)
+    if tau_s < ramp:
+        s, v = 0.5 * accel * tau_s**2, accel * tau_s
+    elif tau_s <= span_s - ramp:
+        s, v = cruise * (tau_s - 0.5 * ramp), cruise
+    else:
+        rest = span_s - tau_s
+        s, v = distance - 0.5 * accel * rest**2, accel * rest
+    return s / distance, v / distance
+
 class Multirotor:
     """One quadcopter flown by JSBSim, with an ArduPilot-like position controller.
 
@@ -348,6 +380,7 @@ class Multirotor:
         self._target_v = [0.0, 0.0, 0.0]
         self._vel_cmd_time_s = 0.0
         self._waypoints: list[tuple[float, float, float, float]] = []
+        self._leg_profiles: list[tuple[float, float] | None] = []
         self._touchdown_s = 0.0
         self._landing_slow = False
         if airborne:
@@ -519,11 +552,16 @@ class Multirotor:
     def follow(self, waypoints: Sequence[Waypoint]) -> None:
         """Fly timed waypoints: be at each ``position_m`` at its ``t_s`` (simulation time).
 
-        As ns-3's WaypointMobilityModel the path is piecewise linear at constant speed between
-        waypoints and stays at the last one; before the first waypoint it runs from where the
-        vehicle is now. Waypoints at or before now are allowed (they place the path's present
-        point, which the vehicle then flies to). The vehicle flies that moving target with its
-        own dynamics and limits, so a leg faster than ``max_speed_mps`` is flown late. Times must
+        As ns-3's WaypointMobilityModel the path is piecewise linear between waypoints, at each
+        waypoint at its time, and stays at the last one; before the first waypoint it runs from
+        where the vehicle is now. Waypoints at or before now are allowed (they place the path's
+        present point, which the vehicle then flies to). Unlike ns-3's, whose speed jumps at a
+        waypoint, each leg starts and ends at rest, accelerating and braking at 80 % of the
+        vehicle's horizontal acceleration limit (a trapezoid in speed, as ArduPilot's waypoint
+        navigation brakes into a sharp turn under WPNAV_ACCEL), so that a vehicle does not
+        overshoot a waypoint, one on the venue's edge included; a leg too short for that in its
+        time is flown at constant speed. The vehicle flies that moving target with its own
+        dynamics and limits, so a leg faster than ``max_speed_mps`` is flown late. Times must
         strictly increase.
         """
         if not isinstance(waypoints, Sequence) or isinstance(waypoints, str):
@@ -547,6 +585,13 @@ class Multirotor:
         if path[0][0] > self._time_s:
             path.insert(0, (self._time_s, self._pr[0], self._pr[1], self._pr[2]))
         self._waypoints = path
+        accel = 0.8 * min(self.limits.max_accel_mps2, self._path_accel_cap)
+        self._leg_profiles = [
+            _trapezoid(
+                math.dist(path[k - 1][1:3], path[k][1:3]), path[k][0] - path[k - 1][0], accel
+            )
+            for k in range(1, len(path))
+        ]
         self._mode = "follow"
         self._update_follow_target()
 
@@ -623,9 +668,9 @@ class Multirotor:
                 t0, x0, y0, z0 = path[k - 1]
                 t1, x1, y1, z1 = path[k]
                 span = t1 - t0
-                f = (t - t0) / span
+                f, rate = _leg_progress(self._leg_profiles[k - 1], t - t0, span)
                 self._target = [x0 + f * (x1 - x0), y0 + f * (y1 - y0), z0 + f * (z1 - z0)]
-                self._target_v = [(x1 - x0) / span, (y1 - y0) / span, (z1 - z0) / span]
+                self._target_v = [rate * (x1 - x0), rate * (y1 - y0), rate * (z1 - z0)]
                 return
 
     def _control(self) -> None:

@@ -376,3 +376,28 @@ def test_waypoints_in_the_past_place_the_path_as_ns3_does(venue) -> None:
     w.follow([Waypoint(0.0, (310.0, 300.0))])  # a single waypoint already due: fly there
     w.advance(10.0)
     assert np.linalg.norm(w.state.position_m - [310.0, 300.0, 40.0]) < 0.3
+
+
+def test_a_waypoint_on_the_venue_edge_is_reached_without_overshoot(venue) -> None:
+    """The paper's moving FAP turns at the venue's corner: the vehicle brakes into it and never
+    leaves the venue (at constant speed it overshot by 4 m, a fence breach in the SITL), and
+    still keeps the schedule."""
+    v = Multirotor(start_m=(600.0, 600.0, 40.0), venue=venue)
+    v.follow(
+        [
+            Waypoint(20.0, (600.0, 600.0)),
+            Waypoint(91.0, (1000.0, 1000.0)),
+            Waypoint(186.0, (700.0, 300.0)),
+        ]
+    )
+    far = np.zeros(2)
+    at = {}
+    for t in range(1, 201):
+        v.advance(1.0)
+        p = v.state.position_m
+        far = np.maximum(far, p[:2])
+        at[t] = p[:2].copy()
+    assert far.max() <= venue.width_m + 0.5, far
+    assert np.linalg.norm(at[91] - [1000.0, 1000.0]) < 1.5
+    assert np.linalg.norm(at[186] - [700.0, 300.0]) < 1.5
+    assert np.linalg.norm(at[55] - [800.0, 800.0]) < 8.0  # mid-leg, on schedule give or take
