@@ -35,7 +35,9 @@ def test_shipped_policy_matches_its_recorded_command(name: str) -> None:
     assert summary["seed"] == int(_flag(argv, "--seed") or t.seed)
     assert summary["n_envs"] == int(_flag(argv, "--n-envs") or t.n_envs)
     assert summary["timesteps"] == int(_flag(argv, "--timesteps") or t.timesteps)
-    assert summary.get("validation") == (None if t.validation is None else t.validation.model_dump())
+    assert summary.get("validation") == (
+        None if t.validation is None else t.validation.model_dump()
+    )
     if t.validation is not None:  # the shipped model is the step the validation selected
         best = max(v["mean_last20s_min_mbps"] for v in summary["validations"])
         chosen = next(v for v in summary["validations"] if v["mean_last20s_min_mbps"] == best)

@@ -262,8 +262,9 @@ def test_demo_with_the_shipped_policy_flies_as_the_env_evaluation(shipped_demo, 
     reason="the shipped asymmetric DQN (rate-aware) reaches ~98 % of the oracle's minimum "
     "throughput but ends about 120 m from the oracle cell, in another cell of the oracle's "
     "optimal plateau: near the oracle cell a flown FGW's Backhaul link stays at Minstrel-HT's "
-    "MCS 1 (67 %), as in ns-3 (docs/service.md); strict, so this fails once a policy meets "
-    "the bar",
+    "MCS 1 (67 %), as in ns-3, and the best scripted flight ending there meets the bar in 9 of "
+    "12 seeds (benchmarks/reachable.py, docs/service.md); strict, so this fails once a policy "
+    "meets the bar",
 )
 def test_demo_with_the_shipped_policy_meets_the_oracle_bar(shipped_demo):
     """The issue's bar: within 50 m of the oracle cell, at least 90 % of its minimum throughput."""
