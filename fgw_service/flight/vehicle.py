@@ -177,7 +177,6 @@ def _positive_rate(value: float, name: str) -> float:
     return float(value)
 
 
-
 def _trapezoid(distance_m: float, span_s: float, accel_mps2: float) -> tuple[float, float] | None:
     """A leg's speed profile that starts and ends at rest: (cruise speed, time to reach it) for
     ``distance_m`` in ``span_s`` at ``accel_mps2``, or None (constant speed) when the leg is a
@@ -208,6 +207,7 @@ def _leg_progress(
         rest = span_s - tau_s
         s, v = distance - 0.5 * accel * rest**2, accel * rest
     return s / distance, v / distance
+
 
 class Multirotor:
     """One quadcopter flown by JSBSim, with an ArduPilot-like position controller.
