@@ -41,6 +41,7 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from fgw_service.config import Scenario, load_scenario  # noqa: E402
+from fgw_service.policy.actions import Action  # noqa: E402
 from fgw_service.policy.baselines import grid_action_towards  # noqa: E402
 from fgw_service.policy.evaluate import policy_controller, run_episode  # noqa: E402
 from fgw_service.policy.oracle import flown_oracle, oracle  # noqa: E402
@@ -76,7 +77,7 @@ def waypoint_controller(
             i += 1
         state["i"] = i
         if every > 1 and int(round(t)) % every:
-            return 4  # Same
+            return int(Action.SAME)
         point, due = waypoints[i]
         # until a waypoint is due, head for the final target
         return int(grid_action_towards(sp, point if t >= due else waypoints[-1][0], step_m))
@@ -109,14 +110,15 @@ def flights(s: Scenario, target: tuple[float, float]) -> dict[str, tuple[list, i
             if d <= depth + step:
                 continue
             point = snap(pos + (tgt - pos) * depth / d, step)
-            dips[f"{name}-{depth:.0f}"] = (point, max(0.0, arrive - 30.0))
+            dips[(name, depth)] = (point, max(0.0, arrive - 30.0))
     out = {"direct": ([(target, 0.0)], 1), "direct-slow": ([(target, 0.0)], 2)}
-    for key, dip in dips.items():
-        out[f"dip-{key}"] = ([dip, (target, 0.0)], 1)
-    if len(peers(s)) == 2:
-        for (ka, a), (kb, b) in itertools.permutations(dips.items(), 2):
-            if ka.split("-")[0] != kb.split("-")[0] and ka.split("-")[1] == kb.split("-")[1]:
-                out[f"dip-{ka}+{kb}"] = ([a, (b[0], max(a[1], b[1])), (target, 0.0)], 1)
+    for (name, depth), dip in dips.items():
+        out[f"dip-{name}-{depth:.0f}"] = ([dip, (target, 0.0)], 1)
+    if len(peers(s)) == 2:  # both dips, in either order, at one depth
+        for ((na, da), a), ((nb, db), b) in itertools.permutations(dips.items(), 2):
+            if na != nb and da == db:
+                key = f"dip-{na}-{da:.0f}+{nb}-{db:.0f}"
+                out[key] = ([a, (b[0], max(a[1], b[1])), (target, 0.0)], 1)
     return out
 
 
