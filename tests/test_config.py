@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from fgw_service.config import ConfigError, Role, load_scenario, parse_scenario
@@ -26,6 +28,26 @@ def test_every_shipped_config_loads() -> None:
     for path in paths:
         scenario = load_scenario(path)
         assert scenario.fgw.role is Role.FGW
+
+
+def test_the_configs_ship_inside_the_package() -> None:
+    """An installed wheel has no source tree: the demo reads its scenarios from the package, whose
+    package data takes every config, and the source tree's configs/ is that same directory."""
+    import fnmatch
+    import tomllib
+    from importlib import resources
+
+    from fgw_service.service.demo import DEMO_SCENARIOS, scenario_path
+
+    package = Path(str(resources.files("fgw_service")))
+    assert CONFIGS.resolve() == (package / "configs").resolve()
+    pyproject = tomllib.loads((CONFIGS.parent / "pyproject.toml").read_text(encoding="utf-8"))
+    globs = pyproject["tool"]["setuptools"]["package-data"]["fgw_service"]
+    for path in (package / "configs").iterdir():
+        rel = path.relative_to(package).as_posix()
+        assert any(fnmatch.fnmatch(rel, g) for g in globs), f"{rel}: not in the package data"
+    for name in DEMO_SCENARIOS:
+        assert scenario_path(name).parent == package / "configs"
 
 
 def test_defaults_are_ns3_and_link_overrides_apply(write_yaml) -> None:

@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+from importlib import resources
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -33,14 +34,14 @@ SITL_START_TIMEOUT_S = 60.0
 
 
 def scenario_path(name: str) -> Path:
-    """The scenario YAML shipped for ``name`` (in the package, else the source tree)."""
+    """The scenario YAML shipped in the package for ``name`` (``fgw_service/configs/``, which the
+    source tree's ``configs/`` links to), so that an installed wheel runs the demo too."""
     if name not in DEMO_SCENARIOS:
         raise ValueError(f"--scenario: expected one of {', '.join(DEMO_SCENARIOS)}, got {name!r}")
-    here = Path(__file__).resolve().parents[1]
-    for candidate in (here / "configs" / f"{name}.yaml", here.parent / "configs" / f"{name}.yaml"):
-        if candidate.is_file():
-            return candidate
-    raise ValueError(f"--scenario: no {name}.yaml in the package or the source tree's configs/")
+    path = Path(str(resources.files("fgw_service") / "configs" / f"{name}.yaml"))
+    if not path.is_file():
+        raise ValueError(f"--scenario: {name}.yaml is missing from the package ({path.parent})")
+    return path
 
 
 def free_base_port(n: int) -> int:
