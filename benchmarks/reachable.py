@@ -93,18 +93,18 @@ def peers(s: Scenario) -> dict[str, tuple[np.ndarray, float]]:
     """Each peer of the FGW: its final position and the time it gets there."""
     out = {}
     for link in s.links:
-        name = link.source if link.sink == s.fgw.name else link.sink
-        node = next(n for n in s.nodes if n.name == name)
+        node = s.fgw_peer(link)
         arrive = max((w.t_s for w in node.waypoints), default=0.0)
-        out[name] = (np.asarray(s.final_position3_m(node)[:2], float), float(arrive))
+        out[node.name] = (np.asarray(s.final_position3_m(node)[:2], float), float(arrive))
     return out
 
 
 def flights(s: Scenario, target: tuple[float, float]) -> dict[str, tuple[list, int]]:
     step = s.episode.step_m
     tgt = np.asarray(target, float)
+    ends = peers(s)
     dips = {}
-    for name, (pos, arrive) in peers(s).items():
+    for name, (pos, arrive) in ends.items():
         for depth in DIP_DEPTHS_M:
             d = np.linalg.norm(tgt - pos)
             if d <= depth + step:
@@ -114,7 +114,7 @@ def flights(s: Scenario, target: tuple[float, float]) -> dict[str, tuple[list, i
     out = {"direct": ([(target, 0.0)], 1), "direct-slow": ([(target, 0.0)], 2)}
     for (name, depth), dip in dips.items():
         out[f"dip-{name}-{depth:.0f}"] = ([dip, (target, 0.0)], 1)
-    if len(peers(s)) == 2:  # both dips, in either order, at one depth
+    if len(ends) == 2:  # both dips, in either order, at one depth
         for ((na, da), a), ((nb, db), b) in itertools.permutations(dips.items(), 2):
             if na != nb and da == db:
                 key = f"dip-{na}-{da:.0f}+{nb}-{db:.0f}"
@@ -130,8 +130,7 @@ def link_study(s: Scenario, cell: tuple[float, float]) -> list[dict]:
     start = np.asarray(s.fgw.position_m[:2], float)
     length = int(s.episode.length_s)
     for index, link in enumerate(s.links):
-        name = link.source if link.sink == s.fgw.name else link.sink
-        node = next(n for n in s.nodes if n.name == name)
+        node = s.fgw_peer(link)
         if node.waypoints:
             continue
         peer = np.asarray(node.position_m[:2], float)

@@ -495,6 +495,11 @@ class Scenario(_Strict):
                 return link
         raise KeyError(f"no link {source} -> {sink} in scenario {self.name!r}")
 
+    def fgw_peer(self, link: LinkSettings) -> Node:
+        """The node at the other end of one of the FGW's links (the Backhaul or a FAP)."""
+        name = link.source if link.sink == self.fgw.name else link.sink
+        return next(n for n in self.nodes if n.name == name)
+
     def point3_m(self, p: list[float]) -> tuple[float, float, float]:
         """A configured [x, y] or [x, y, z] in 3-D: z defaults to the venue's flight altitude."""
         return (p[0], p[1], p[2] if len(p) == 3 else self.venue.altitude_m)

@@ -135,8 +135,7 @@ def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
         final[fap.name] = np.asarray(s.final_position3_m(fap)[:2])
     link_mbps, link_snr = [], []
     for i, link in enumerate(s.links):
-        peer = link.source if link.sink == s.fgw.name else link.sink
-        dist = np.linalg.norm(cells - final[peer], axis=1)
+        dist = np.linalg.norm(cells - final[s.fgw_peer(link).name], axis=1)
         d_grid, t_grid = curves[i]
         link_mbps.append(np.interp(dist, d_grid, t_grid))
         link_snr.append(link_snr_db(link, np.maximum(dist, 1.0)))

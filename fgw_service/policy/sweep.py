@@ -39,9 +39,7 @@ def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[st
     links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
     peers = []
     for link in s.links:
-        peer = link.source if link.sink == s.fgw.name else link.sink
-        node = next(n for n in s.nodes if n.name == peer)
-        peers.append(np.asarray(s.position3_m(node), dtype=float))
+        peers.append(np.asarray(s.position3_m(s.fgw_peer(link)), dtype=float))
     z = s.venue.altitude_m
     start = np.array([sw.start_m[0], sw.start_m[1], z], dtype=float)
     step = np.array([sw.step_m[0], sw.step_m[1], 0.0], dtype=float)
