@@ -24,6 +24,7 @@ import os
 import platform
 import re
 import shlex
+import shutil
 import sys
 import tempfile
 import time
@@ -214,7 +215,7 @@ def train(
             # the best mean; on a tie the earlier checkpoint
             selected = max(validations, key=lambda v: (v["mean_last20s_min_mbps"], -v["step"]))
             best = ckpt_dir / f"step_{selected['step']}.zip"
-            _atomic_save(lambda tmp: Path(tmp).write_bytes(best.read_bytes()), out / "model.zip")
+            _atomic_save(lambda tmp: shutil.copyfile(best, tmp), out / "model.zip")
         else:
             _atomic_save(model.save, out / "model.zip")
     venv.close()
