@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
@@ -30,7 +31,6 @@ from fgw_service.policy.env import PositioningEnv
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
 from fgw_service.policy.rewards import balanced_throughputs
-from fgw_service.policy.train import atomic_write_text
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
 
 __all__ = ["run_episode", "evaluate", "scenario_baselines", "LAST_S", "TO_ORACLE_FRACTION"]

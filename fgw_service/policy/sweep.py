@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
-from fgw_service.policy.train import atomic_write_text
 from fgw_service.report import plot_series
 from fgw_service.world import make_link
 

@@ -20,13 +20,11 @@ defaults (they changed between releases).
 from __future__ import annotations
 
 import json
-import os
 import platform
 import re
 import shlex
 import shutil
 import sys
-import tempfile
 import time
 import warnings
 from collections.abc import Sequence
@@ -36,36 +34,12 @@ from typing import Any
 import yaml
 
 from fgw_service import __version__
+from fgw_service.atomic import atomic_save, atomic_write_text
 from fgw_service.config import Scenario
 
-__all__ = ["TrainResult", "train", "validate", "load_policy", "atomic_write_text"]
+__all__ = ["TrainResult", "train", "validate", "load_policy"]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
-def _atomic_save(save, path: Path) -> None:
-    """Call ``save(tmp_path)`` then rename onto ``path`` (SB3 appends nothing to .zip/.pkl)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        save(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 class TrainResult(dict):
@@ -185,8 +159,8 @@ def train(
                     episode_rewards.append(float(info["episode"]["r"]))
             if self.num_timesteps % t.checkpoint_every_steps < n_envs:
                 step = self.num_timesteps
-                _atomic_save(self.model.save, ckpt_dir / f"step_{step}.zip")
-                _atomic_save(self.model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+                atomic_save(self.model.save, ckpt_dir / f"step_{step}.zip")
+                atomic_save(self.model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
                 _validate(step)
             return True
 
@@ -206,8 +180,8 @@ def train(
         interrupted = True
     wall_s = time.perf_counter() - started
     # the newest checkpoint is always the latest state, so --resume continues from it
-    _atomic_save(model.save, ckpt_dir / f"step_{model.num_timesteps}.zip")
-    _atomic_save(model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
+    atomic_save(model.save, ckpt_dir / f"step_{model.num_timesteps}.zip")
+    atomic_save(model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
     selected = None
     if not interrupted:
         _validate(int(model.num_timesteps))
@@ -215,9 +189,9 @@ def train(
             # the best mean; on a tie the earlier checkpoint
             selected = max(validations, key=lambda v: (v["mean_last20s_min_mbps"], -v["step"]))
             best = ckpt_dir / f"step_{selected['step']}.zip"
-            _atomic_save(lambda tmp: shutil.copyfile(best, tmp), out / "model.zip")
+            atomic_save(lambda tmp: shutil.copyfile(best, tmp), out / "model.zip")
         else:
-            _atomic_save(model.save, out / "model.zip")
+            atomic_save(model.save, out / "model.zip")
     venv.close()
     summary = TrainResult(
         scenario=scenario.name,

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from fgw_service.atomic import atomic_write_text
 from fgw_service.service.record import read_record
 
 __all__ = ["load_flight", "summarize", "draw_figures", "LAST_S"]
@@ -160,6 +161,4 @@ def draw_figures(
 
 def write_json(path: Path, data: Any) -> None:
     """Write JSON atomically (temporary file, then rename)."""
-    from fgw_service.policy.train import atomic_write_text
-
     atomic_write_text(path, json.dumps(data, indent=2) + "\n")

@@ -1,0 +1,94 @@
+"""Golden flights: what ``evaluate`` flies today, recorded so that a refactor can prove it
+changed nothing a user sees.
+
+For seeds 0-2 of each paper scenario, the shipped policy and the scenario's paper baseline fly
+their evaluation episodes (``run_episode``'s fixed start), and every decision's action, setpoint,
+every node's position, every link's throughput and SNR, every FAP's throughput and the reward
+are kept at full precision. ``tests/test_golden.py`` flies them again and compares bit for bit.
+
+A change that is *meant* to alter behaviour (a radio or flight fix) re-records them, in the same
+commit, with the reason in the commit message::
+
+    .venv/bin/python -m tests.golden            # rewrites tests/data/golden/*.json.gz
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+from typing import Any
+
+from fgw_service.config import load_scenario
+from fgw_service.policy.baselines import Baseline
+from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.evaluate import baseline_controller, policy_controller, scenario_baselines
+from fgw_service.policy.shipped import SHIPPED_SCENARIOS, shipped_policy
+from fgw_service.policy.train import load_policy
+
+REPO = Path(__file__).resolve().parent.parent
+GOLDEN = REPO / "tests" / "data" / "golden"
+SEEDS = (0, 1, 2)
+
+
+def fly(scenario, controller, seed: int) -> list[dict[str, Any]]:
+    """One evaluation episode, every decision recorded at full precision."""
+    env = PositioningEnv(scenario, random_start=False)
+    obs, info = env.reset(seed=seed)
+    info = {**info, "positions_m": {k: v.tolist() for k, v in env.world.positions_m().items()}}
+    steps = []
+    done = False
+    while not done:
+        action = int(controller(obs, info))
+        obs, _reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        steps.append(
+            {
+                "t": info["time_s"],
+                "action": info["action"],
+                "setpoint": info["setpoint_m"],
+                "positions": info["positions_m"],
+                "links": info["link_throughputs_mbps"],
+                "snrs": info["receiver_snrs_db"],
+                "faps": info["fap_throughputs_mbps"],
+                "reward": info["paper_reward"],
+                "obs": [float(v) for v in obs],
+            }
+        )
+    env.close()
+    return steps
+
+
+def record(name: str) -> dict[str, Any]:
+    """Every method's flights on seeds 0-2 of one paper scenario."""
+    scenario = load_scenario(REPO / "configs" / f"{name}.yaml")
+    methods = {"policy": policy_controller(load_policy(shipped_policy(name)))}
+    for baseline in scenario_baselines(scenario):
+        methods[baseline] = baseline_controller(Baseline(baseline, scenario))
+    return {
+        method: {str(seed): fly(scenario, ctrl, seed) for seed in SEEDS}
+        for method, ctrl in methods.items()
+    }
+
+
+def path_for(name: str) -> Path:
+    return GOLDEN / f"{name}.json.gz"
+
+
+def load(name: str) -> dict[str, Any]:
+    with gzip.open(path_for(name), "rt", encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def main() -> None:
+    GOLDEN.mkdir(parents=True, exist_ok=True)
+    for name in SHIPPED_SCENARIOS:
+        data = json.dumps(record(name), separators=(",", ":"))
+        # mtime=0: the same flights give the same bytes, so git sees no change when none is
+        with gzip.GzipFile(path_for(name), "wb", mtime=0) as fh:
+            fh.write(data.encode("utf-8"))
+        print(f"{path_for(name).relative_to(REPO)}: {path_for(name).stat().st_size} bytes")
+
+
+if __name__ == "__main__":
+    main()
