@@ -1,8 +1,12 @@
 """ArduPilot Copter facts the SITL reproduces, in one place, each with its source.
 
+Numbers that pymavlink defines (flight modes, commands, type-mask bits, stream groups, parameter
+types) are taken from it by name; what stands here is what ArduPilot adds on top.
+
 Sources (ArduPilot master, 4.5/4.6 era):
 
-* ``ArduCopter/mode.h``: the ``Mode::Number`` enumeration (flight mode numbers).
+* ``ArduCopter/mode.h``: the ``Mode::Number`` enumeration (pymavlink's ``COPTER_MODE_*``, from
+  ``ardupilotmega.xml``).
 * ``ArduCopter/GCS_Mavlink.cpp``: heartbeat base_mode, the stream groups (``STREAM_*`` message
   lists), command handling.
 * ``libraries/AC_WPNav/AC_WPNav.cpp``: ``WPNAV_SPEED`` 1000 cm/s, ``WPNAV_SPEED_UP`` 250,
@@ -12,7 +16,7 @@ Sources (ArduPilot master, 4.5/4.6 era):
 * ``libraries/AC_Fence/AC_Fence.cpp``: ``FENCE_ENABLE``, ``FENCE_TYPE`` bits (1 max altitude,
   2 circle, 4 polygon), ``FENCE_ALT_MAX`` 100 m, ``FENCE_ACTION`` 1 (RTL or land),
   ``FENCE_MARGIN`` 2 m.
-* MAVLink common.xml: MAV_CMD numbers, MAV_RESULT, type_mask bits.
+* MAVLink common.xml: MAV_CMD numbers, MAV_RESULT, POSITION_TARGET_TYPEMASK bits.
 """
 
 from __future__ import annotations
@@ -20,16 +24,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+from sitl.codec import mavlink2 as _mav
+
 __all__ = [
     "CopterMode",
-    "MODE_NAMES",
-    "ARMABLE_MODES",
-    "GUIDED_LIKE_MODES",
-    "HOLD_MODES",
     "Cmd",
     "ParamSpec",
     "PARAM_SPECS",
     "STREAM_GROUPS",
+    "POSITION_IGNORE",
+    "VELOCITY_IGNORE",
+    "ACCELERATION_IGNORE",
     "TYPE_MASK_POSITION_ONLY",
     "TYPE_MASK_MAVSDK_OFFBOARD",
     "FORCE_ARM_MAGIC",
@@ -38,91 +43,68 @@ __all__ = [
 
 
 class CopterMode(IntEnum):
-    """Copter flight mode numbers (``ArduCopter/mode.h``, ``enum class Number``)."""
+    """Copter flight mode numbers (``ArduCopter/mode.h``; pymavlink's ``COPTER_MODE_*``)."""
 
-    STABILIZE = 0
-    ACRO = 1
-    ALT_HOLD = 2
-    AUTO = 3
-    GUIDED = 4
-    LOITER = 5
-    RTL = 6
-    CIRCLE = 7
-    LAND = 9
-    DRIFT = 11
-    SPORT = 13
-    POSHOLD = 16
-    BRAKE = 17
-    SMART_RTL = 21
-
-
-#: Modes this SITL flies; others are refused like an unknown mode.
-MODE_NAMES: dict[int, str] = {
-    int(m): m.name
-    for m in (
-        CopterMode.STABILIZE,
-        CopterMode.ALT_HOLD,
-        CopterMode.AUTO,
-        CopterMode.GUIDED,
-        CopterMode.LOITER,
-        CopterMode.RTL,
-        CopterMode.LAND,
-        CopterMode.POSHOLD,
-        CopterMode.BRAKE,
-    )
-}
-
-#: Modes that allow arming from a ground station. ArduCopter: ``Mode::allows_arming`` is true by
-#: default; RTL, LAND, BRAKE (and SMART_RTL, CIRCLE, ...) override it to false; AUTO only with
-#: ``AUTO_OPTIONS`` bit 0, off by default (mode.h, mode_auto.cpp).
-ARMABLE_MODES = frozenset(
-    {CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.GUIDED, CopterMode.LOITER,
-     CopterMode.POSHOLD}
-)
-
-#: Modes whose heartbeat carries MAV_MODE_FLAG_GUIDED_ENABLED (GCS_Mavlink.cpp ``base_mode``).
-GUIDED_LIKE_MODES = frozenset(
-    {CopterMode.AUTO, CopterMode.RTL, CopterMode.LOITER, CopterMode.GUIDED, CopterMode.CIRCLE,
-     CopterMode.POSHOLD, CopterMode.BRAKE, CopterMode.SMART_RTL}
-)
-
-#: Pilot modes: with no RC transmitter in the SITL (sticks centred, throttle at mid) they hold
-#: the current position and altitude, as LOITER/POSHOLD do with centred sticks.
-HOLD_MODES = frozenset(
-    {CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.LOITER, CopterMode.POSHOLD}
-)
+    STABILIZE = _mav.COPTER_MODE_STABILIZE
+    ACRO = _mav.COPTER_MODE_ACRO
+    ALT_HOLD = _mav.COPTER_MODE_ALT_HOLD
+    AUTO = _mav.COPTER_MODE_AUTO
+    GUIDED = _mav.COPTER_MODE_GUIDED
+    LOITER = _mav.COPTER_MODE_LOITER
+    RTL = _mav.COPTER_MODE_RTL
+    CIRCLE = _mav.COPTER_MODE_CIRCLE
+    LAND = _mav.COPTER_MODE_LAND
+    DRIFT = _mav.COPTER_MODE_DRIFT
+    SPORT = _mav.COPTER_MODE_SPORT
+    POSHOLD = _mav.COPTER_MODE_POSHOLD
+    BRAKE = _mav.COPTER_MODE_BRAKE
+    SMART_RTL = _mav.COPTER_MODE_SMART_RTL
 
 
 class Cmd(IntEnum):
-    """MAV_CMD numbers the SITL handles (MAVLink common.xml / ardupilotmega.xml)."""
+    """The MAV_CMD numbers the SITL handles (pymavlink's ``MAV_CMD_*``)."""
 
-    NAV_WAYPOINT = 16
-    NAV_LOITER_UNLIM = 17
-    NAV_LOITER_TIME = 19
-    NAV_RETURN_TO_LAUNCH = 20
-    NAV_LAND = 21
-    NAV_TAKEOFF = 22
-    DO_SET_MODE = 176
-    DO_CHANGE_SPEED = 178
-    DO_SET_HOME = 179
-    DO_REPOSITION = 192
-    DO_FENCE_ENABLE = 207
-    DO_SET_MISSION_CURRENT = 224
-    MISSION_START = 300
-    COMPONENT_ARM_DISARM = 400
-    GET_HOME_POSITION = 410
-    GET_MESSAGE_INTERVAL = 510
-    SET_MESSAGE_INTERVAL = 511
-    REQUEST_MESSAGE = 512
-    REQUEST_AUTOPILOT_CAPABILITIES = 520
-    NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+    NAV_WAYPOINT = _mav.MAV_CMD_NAV_WAYPOINT
+    NAV_LOITER_UNLIM = _mav.MAV_CMD_NAV_LOITER_UNLIM
+    NAV_LOITER_TIME = _mav.MAV_CMD_NAV_LOITER_TIME
+    NAV_RETURN_TO_LAUNCH = _mav.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    NAV_LAND = _mav.MAV_CMD_NAV_LAND
+    NAV_TAKEOFF = _mav.MAV_CMD_NAV_TAKEOFF
+    #: Commands below it navigate (ArduPilot's ``is_nav_cmd``); not a command itself.
+    NAV_LAST = _mav.MAV_CMD_NAV_LAST
+    DO_SET_MODE = _mav.MAV_CMD_DO_SET_MODE
+    DO_CHANGE_SPEED = _mav.MAV_CMD_DO_CHANGE_SPEED
+    DO_SET_HOME = _mav.MAV_CMD_DO_SET_HOME
+    DO_REPOSITION = _mav.MAV_CMD_DO_REPOSITION
+    DO_FENCE_ENABLE = _mav.MAV_CMD_DO_FENCE_ENABLE
+    DO_SET_MISSION_CURRENT = _mav.MAV_CMD_DO_SET_MISSION_CURRENT
+    MISSION_START = _mav.MAV_CMD_MISSION_START
+    COMPONENT_ARM_DISARM = _mav.MAV_CMD_COMPONENT_ARM_DISARM
+    GET_HOME_POSITION = _mav.MAV_CMD_GET_HOME_POSITION
+    GET_MESSAGE_INTERVAL = _mav.MAV_CMD_GET_MESSAGE_INTERVAL
+    SET_MESSAGE_INTERVAL = _mav.MAV_CMD_SET_MESSAGE_INTERVAL
+    REQUEST_MESSAGE = _mav.MAV_CMD_REQUEST_MESSAGE
+    REQUEST_AUTOPILOT_CAPABILITIES = _mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+    NAV_FENCE_POLYGON_VERTEX_INCLUSION = _mav.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
 
 
-#: SET_POSITION_TARGET_* type_mask: position only (velocity, acceleration, yaw and yaw rate
-#: ignored), what pymavlink examples and this project's daemon send.
-TYPE_MASK_POSITION_ONLY = 3576
-#: MAVSDK's offboard ``set_position_ned``: position and yaw (MAVSDK offboard_impl.cpp).
-TYPE_MASK_MAVSDK_OFFBOARD = 2552
+# SET_POSITION_TARGET_* type_mask bits (common.xml POSITION_TARGET_TYPEMASK): a set bit ignores
+# the field.
+POSITION_IGNORE = (_mav.POSITION_TARGET_TYPEMASK_X_IGNORE | _mav.POSITION_TARGET_TYPEMASK_Y_IGNORE
+                   | _mav.POSITION_TARGET_TYPEMASK_Z_IGNORE)
+VELOCITY_IGNORE = (_mav.POSITION_TARGET_TYPEMASK_VX_IGNORE
+                   | _mav.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                   | _mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+ACCELERATION_IGNORE = (_mav.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                       | _mav.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                       | _mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+#: Position and yaw used, the rest ignored: MAVSDK's offboard ``set_position_ned``
+#: (MAVSDK offboard_impl.cpp), 2552.
+TYPE_MASK_MAVSDK_OFFBOARD = (VELOCITY_IGNORE | ACCELERATION_IGNORE
+                             | _mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+#: Position only (velocity, acceleration, yaw and yaw rate ignored), 3576: what pymavlink
+#: examples and this project's daemon send.
+TYPE_MASK_POSITION_ONLY = TYPE_MASK_MAVSDK_OFFBOARD | _mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE
 
 #: COMPONENT_ARM_DISARM param2 that forces arming/disarming (ArduPilot GCS_Common.cpp).
 FORCE_ARM_MAGIC = 21196
@@ -135,7 +117,7 @@ COPTER_VERSION = (4, 5, 7)
 class ParamSpec:
     """One ArduPilot parameter the SITL exposes.
 
-    ``scale``: parameter units per SI unit (cm/s per m/s is 100). ``limit``: the FlightLimits
+    ``scale``: parameter units per SI unit (cm/s per m/s is 100). ``target``: the FlightLimits
     field (or other setting) it drives, if any. ``ptype``: MAV_PARAM_TYPE on the wire.
     """
 
@@ -149,9 +131,9 @@ class ParamSpec:
     read_only: bool = False
 
 
-_REAL32 = 9  # MAV_PARAM_TYPE_REAL32
-_INT8 = 2  # MAV_PARAM_TYPE_INT8
-_INT16 = 4  # MAV_PARAM_TYPE_INT16
+_REAL32 = _mav.MAV_PARAM_TYPE_REAL32
+_INT8 = _mav.MAV_PARAM_TYPE_INT8
+_INT16 = _mav.MAV_PARAM_TYPE_INT16
 
 #: Defaults are ArduPilot's (module docstring); speeds and accelerations are overridden at start
 #: by the scenario's flight settings. Ranges are ArduPilot's ``@Range`` metadata.
@@ -182,12 +164,12 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
 
 #: REQUEST_DATA_STREAM groups -> the messages of each group this SITL sends
 #: (ArduCopter/GCS_Mavlink.cpp ``STREAM_EXTENDED_STATUS_msgs`` etc., restricted to what exists
-#: here). MAV_DATA_STREAM numbers: 1 RAW_SENSORS, 2 EXTENDED_STATUS, 3 RC_CHANNELS,
-#: 6 POSITION, 10 EXTRA1, 11 EXTRA2, 12 EXTRA3.
+#: here).
 STREAM_GROUPS: dict[int, tuple[str, ...]] = {
-    2: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT", "FENCE_STATUS"),
-    6: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
-    10: ("ATTITUDE",),
-    11: ("VFR_HUD",),
-    12: ("SYSTEM_TIME", "EXTENDED_SYS_STATE"),
+    _mav.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "GPS_RAW_INT", "MISSION_CURRENT",
+                                           "FENCE_STATUS"),
+    _mav.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
+    _mav.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
+    _mav.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
+    _mav.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "EXTENDED_SYS_STATE"),
 }

@@ -96,6 +96,7 @@ def build_server(
     """The scenario's SITL: world, one :class:`~sitl.vehicle.CopterVehicle` per UAV, server."""
     from fgw_service.flight.frames import GeoFrame
     from fgw_service.world import flight_limits
+    from sitl.ardupilot import CopterMode
     from sitl.codec import MavEncoder
     from sitl.mission import schedule_mission
     from sitl.server import SitlServer
@@ -120,7 +121,7 @@ def build_server(
         v = CopterVehicle(cfg, airframe, MavEncoder(i + 1, 1, signing))
         if airborne:
             # A hovering start is an airborne vehicle in GUIDED (FAPs fly their schedule).
-            v.mode = type(v.mode).GUIDED
+            v.start_in_mode(CopterMode.GUIDED)
         node = ([scenario.fgw] + list(scenario.faps))[i]
         if fap_missions and node.waypoints:
             wps = [(w.t_s, (w.position_m[0], w.position_m[1],

@@ -1,26 +1,22 @@
-"""Mission items as the SITL stores them, and the venue's geofence as mission-protocol items."""
+"""Missions: the items as the SITL stores them, a vehicle's mission and how far it has got, and
+a scenario's waypoint schedule as a mission.
+
+The mission protocol that fills a :class:`Mission` is :mod:`sitl.mission_protocol`; the mode
+that flies it is :mod:`sitl.mode_auto`.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from sitl.ardupilot import Cmd
+from sitl.codec import mavlink2 as _mav
+from sitl.frames import MISSION_FRAME
 
-__all__ = [
-    "MissionItem",
-    "fence_items",
-    "schedule_mission",
-    "GLOBAL_FRAMES",
-    "RELATIVE_FRAMES",
-    "INT_FRAMES",
-]
+__all__ = ["Mission", "MissionItem", "schedule_mission", "SUPPORTED_COMMANDS"]
 
-# MAV_FRAME numbers (common.xml). The *_INT variants carry lat/lon as degE7 in MISSION_ITEM_INT.
-GLOBAL_FRAMES = frozenset({0, 5})  # GLOBAL, GLOBAL_INT: altitude above mean sea level
-RELATIVE_FRAMES = frozenset({3, 6})  # GLOBAL_RELATIVE_ALT(_INT): altitude above home
-TERRAIN_FRAMES = frozenset({10, 11})  # GLOBAL_TERRAIN_ALT(_INT): above the ground (flat here)
-INT_FRAMES = frozenset({5, 6, 11})
-MISSION_FRAME = 2  # MAV_FRAME_MISSION: no position (DO_* commands)
 
 
 @dataclass
@@ -60,32 +56,73 @@ class MissionItem:
 
     @property
     def is_nav(self) -> bool:
-        """True for navigation commands (ArduPilot: MAV_CMD below MAV_CMD_NAV_LAST = 95)."""
-        return self.command < 95
+        """True for navigation commands (ArduPilot: MAV_CMD below MAV_CMD_NAV_LAST)."""
+        return self.command < Cmd.NAV_LAST
 
     def has_position(self) -> bool:
         """False when lat and lon are both 0, which ArduPilot reads as "the current position"."""
         return not (self.lat_deg == 0.0 and self.lon_deg == 0.0)
 
 
-def fence_items(corners_geo: list[tuple[float, float]]) -> list[MissionItem]:
-    """The venue's inclusion polygon as FENCE mission items (one vertex an item)."""
-    n = len(corners_geo)
-    return [
-        MissionItem(
-            seq=i,
-            frame=0,
-            command=int(Cmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION),
-            param1=float(n),
-            param2=0.0,
-            param3=0.0,
-            param4=0.0,
-            lat_deg=lat,
-            lon_deg=lon,
-            z=0.0,
-        )
-        for i, (lat, lon) in enumerate(corners_geo)
-    ]
+#: Commands AUTO flies; others are skipped with a STATUSTEXT.
+SUPPORTED_COMMANDS = frozenset(int(c) for c in (
+    Cmd.NAV_WAYPOINT, Cmd.NAV_TAKEOFF, Cmd.NAV_LAND, Cmd.NAV_RETURN_TO_LAUNCH,
+    Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_UNLIM, Cmd.DO_CHANGE_SPEED))
+
+
+class Mission:
+    """A vehicle's mission and how far AUTO has got (ArduPilot's ``AP_Mission``).
+
+    ``items[0]`` is home, as ArduPilot stores it. ``current`` is the item AUTO flies (or will
+    fly) next; ``running`` says AUTO is flying it, ``complete`` that it reached the end.
+    """
+
+    def __init__(self) -> None:
+        self.items: list[MissionItem] = []
+        self.current = 0
+        self.running = False
+        self.complete = False
+        #: the current item has begun (its target is set)
+        self.item_started = False
+        #: simulation time the current item's hold ends, once it has arrived
+        self.hold_until_s: float | None = None
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    @property
+    def has_items(self) -> bool:
+        """True when there is something beyond home to fly."""
+        return len(self.items) > 1
+
+    def install(self, items: Sequence[MissionItem], home: MissionItem) -> None:
+        """Replace the mission (item 0 becomes ``home``) and start again from item 1."""
+        items = list(items)
+        items[0] = home
+        self.items = items
+        self.current = 1 if len(items) > 1 else 0
+        self.complete = False
+
+    def clear(self) -> None:
+        self.items = []
+        self.current = 0
+        self.running = False
+
+    def restart_item(self) -> None:
+        """The current item is to be begun afresh."""
+        self.item_started = False
+        self.hold_until_s = None
+
+    def jump_to(self, seq: int) -> None:
+        """Make ``seq`` the current item (DO_SET_MISSION_CURRENT, MISSION_SET_CURRENT)."""
+        self.current = seq
+        self.restart_item()
+        self.complete = False
+
+
+def renumbered(items: Sequence[MissionItem]) -> list[MissionItem]:
+    """The items with ``seq`` set to their index."""
+    return [dataclasses.replace(it, seq=i) for i, it in enumerate(items)]
 
 
 def schedule_mission(
@@ -113,7 +150,7 @@ def schedule_mission(
     """
     import math
 
-    rel = 6  # MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    rel = _mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
     items: list[MissionItem] = []
 
     def add(frame: int, cmd: int, p1: float = 0.0, p2: float = 0.0, lat: float = 0.0,
@@ -121,7 +158,7 @@ def schedule_mission(
         items.append(MissionItem(len(items), frame, cmd, p1, p2, 0.0, 0.0, lat, lon, z))
 
     lat0, lon0, _ = (float(v) for v in to_geodetic(start_m))  # type: ignore[operator]
-    add(0, int(Cmd.NAV_WAYPOINT), lat=lat0, lon=lon0)
+    add(_mav.MAV_FRAME_GLOBAL, int(Cmd.NAV_WAYPOINT), lat=lat0, lon=lon0)
     add(rel, int(Cmd.NAV_TAKEOFF), z=float(altitude_m))
     prev_t, prev = None, (float(start_m[0]), float(start_m[1]), float(altitude_m))
     for t_s, p in waypoints:

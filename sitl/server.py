@@ -285,7 +285,7 @@ class SitlServer:
                 "vehicles": [
                     {
                         "name": v.config.name,
-                        "position_m": [round(float(c), 3) for c in v._pos()],
+                        "position_m": [round(float(c), 3) for c in v.position_m()],
                         "mode": v.mode.name,
                         "armed": v.armed,
                         "failed": v.failed,
