@@ -129,8 +129,7 @@ class MavParser:
     """
 
     def __init__(self, signing: SigningConfig | None = None) -> None:
-        self.mav = mavlink2.MAVLink(None, srcSystem=0, srcComponent=0)
-        self.mav.robust_parsing = True
+        self.mav = _new_parser()
         if signing is not None:
             self.mav.signing.secret_key = bytes(signing.key)
             self.mav.signing.link_id = signing.link_id
@@ -138,9 +137,12 @@ class MavParser:
             self.mav.signing.allow_unsigned_callback = _allow_unsigned
 
     def _reset(self) -> None:
-        self.mav.buf = bytearray()
-        self.mav.buf_index = 0
-        self.mav.expected_length = mavlink2.HEADER_LEN_V1 + 2
+        """Forget a half packet: a fresh parser (pymavlink's public constructor, so no private
+        parser field is touched) that keeps this peer's signing state, whose per-stream
+        timestamps refuse replayed packets."""
+        signing = self.mav.signing
+        self.mav = _new_parser()
+        self.mav.signing = signing
 
     def parse(self, datagram: bytes) -> ParseResult:
         """Decode one datagram."""
@@ -166,8 +168,14 @@ class MavParser:
         if leftover > 0:
             out.dropped.append("truncated packet")
             out.dropped_bytes += leftover
-        self._reset()
+            self._reset()
         return out
+
+
+def _new_parser() -> Any:
+    mav = mavlink2.MAVLink(None, srcSystem=0, srcComponent=0)
+    mav.robust_parsing = True
+    return mav
 
 
 def _allow_unsigned(_mav: Any, msg_id: int) -> bool:
