@@ -51,43 +51,41 @@ __all__ = [
 
 log = logging.getLogger("fgw_service.service.mavlink")
 
-#: ArduPilot Copter's flight mode numbers (ArduCopter/mode.h, enum class Number).
-COPTER_MODES = {
-    0: "STABILIZE",
-    1: "ACRO",
-    2: "ALT_HOLD",
-    3: "AUTO",
-    4: "GUIDED",
-    5: "LOITER",
-    6: "RTL",
-    7: "CIRCLE",
-    9: "LAND",
-    16: "POSHOLD",
-    17: "BRAKE",
-}
-GUIDED = 4
-#: SET_POSITION_TARGET_LOCAL_NED.type_mask with only x, y, z used: velocity (bits 3-5),
-#: acceleration (6-8), yaw (10) and yaw rate (11) ignored, 0b1101_1111_1000 (MAVLink common.xml
-#: POSITION_TARGET_TYPEMASK).
-POSITION_ONLY_TYPE_MASK = 3576
+_mav = mavutil.mavlink
 
-# MAVLink common.xml ids
-_MSG_LOCAL_POSITION_NED = 32
-_MSG_GLOBAL_POSITION_INT = 33
-_MSG_SYSTEM_TIME = 2
-_MSG_HOME_POSITION = 242
-_MSG_EXTENDED_SYS_STATE = 245
-_CMD_DO_SET_MODE = 176
-_CMD_COMPONENT_ARM_DISARM = 400
-_CMD_NAV_TAKEOFF = 22
-_CMD_SET_MESSAGE_INTERVAL = 511
-_CMD_REQUEST_MESSAGE = 512
-_MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
-_MAV_MODE_FLAG_SAFETY_ARMED = 128
-_MAV_TYPE_ONBOARD_CONTROLLER = 18
-_MAV_AUTOPILOT_INVALID = 8
-_MAV_COMP_ID_ONBOARD_COMPUTER = 191
-_MAV_LANDED_STATE_ON_GROUND = 1
+#: ArduPilot Copter's flight mode names by number (ArduCopter/mode.h, enum class Number), as
+#: pymavlink (and so MAVProxy) spells them.
+COPTER_MODES: dict[int, str] = dict(mavutil.mode_mapping_acm)
+GUIDED = _mav.COPTER_MODE_GUIDED
+#: SET_POSITION_TARGET_LOCAL_NED.type_mask with only x, y, z used: velocity, acceleration, yaw
+#: and yaw rate ignored (MAVLink common.xml POSITION_TARGET_TYPEMASK), 3576.
+POSITION_ONLY_TYPE_MASK = (
+    _mav.POSITION_TARGET_TYPEMASK_VX_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_VY_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_AX_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_AY_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+    | _mav.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+)
+
+_MSG_LOCAL_POSITION_NED = _mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+_MSG_GLOBAL_POSITION_INT = _mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+_MSG_SYSTEM_TIME = _mav.MAVLINK_MSG_ID_SYSTEM_TIME
+_MSG_HOME_POSITION = _mav.MAVLINK_MSG_ID_HOME_POSITION
+_MSG_EXTENDED_SYS_STATE = _mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+_CMD_DO_SET_MODE = _mav.MAV_CMD_DO_SET_MODE
+_CMD_COMPONENT_ARM_DISARM = _mav.MAV_CMD_COMPONENT_ARM_DISARM
+_CMD_NAV_TAKEOFF = _mav.MAV_CMD_NAV_TAKEOFF
+_CMD_SET_MESSAGE_INTERVAL = _mav.MAV_CMD_SET_MESSAGE_INTERVAL
+_CMD_REQUEST_MESSAGE = _mav.MAV_CMD_REQUEST_MESSAGE
+_MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = _mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+_MAV_MODE_FLAG_SAFETY_ARMED = _mav.MAV_MODE_FLAG_SAFETY_ARMED
+_MAV_TYPE_ONBOARD_CONTROLLER = _mav.MAV_TYPE_ONBOARD_CONTROLLER
+_MAV_AUTOPILOT_INVALID = _mav.MAV_AUTOPILOT_INVALID
+_MAV_COMP_ID_ONBOARD_COMPUTER = _mav.MAV_COMP_ID_ONBOARD_COMPUTER
+_MAV_LANDED_STATE_ON_GROUND = _mav.MAV_LANDED_STATE_ON_GROUND
 
 _ENDPOINT = re.compile(
     r"^(?P<scheme>udpout|udpin|udp|tcp|tcpin):(?P<host>[A-Za-z0-9_.\-]+|\[[0-9a-fA-F:]+\]):"
@@ -384,7 +382,7 @@ class VehicleLink:
             int(time_boot_s * 1000) & 0xFFFFFFFF,
             self._target(),
             1,
-            mavutil.mavlink.MAV_FRAME_LOCAL_NED,
+            _mav.MAV_FRAME_LOCAL_NED,
             POSITION_ONLY_TYPE_MASK,
             float(ned[0]),
             float(ned[1]),
