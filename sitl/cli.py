@@ -1,9 +1,7 @@
 """``fgw-sitl CONFIG [--speedup K] [--base-port P] [--out HOST:PORT ...] [--log-dir DIR]``.
 
-One MAVLink 2 vehicle per UAV of the scenario (vehicle 0 the FGW, then the FAPs in the
-config's order; system id i + 1; UDP 127.0.0.1:(P + 10 i)), flown by the shared world's JSBSim
-models, the links emulated once per second. Runs until SIGINT/SIGTERM (or ``--duration``).
-Bad input: one line on stderr naming the flag or file, exit status 2.
+Parses the flags (bad input: one line on stderr naming the flag or file, exit status 2), builds
+the server (:func:`build_server`) and runs it until SIGINT/SIGTERM or ``--duration``.
 """
 
 from __future__ import annotations
@@ -18,6 +16,23 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["main", "build_server", "parse_out"]
+
+_DESCRIPTION = """\
+Serve every UAV of a scenario as an ArduPilot-Copter-like MAVLink 2 vehicle.
+Vehicle i (0 the FGW, then the FAPs in the config's order) has system id i + 1
+and listens on UDP 127.0.0.1:(P + 10 i). The vehicles are the shared world's
+JSBSim models; the scenario's links run once per simulated second on the flown
+positions and are published as NAMED_VALUE_FLOAT. Runs until SIGINT or
+SIGTERM, or for --duration simulated seconds."""
+
+_EPILOG = """\
+examples:
+  fgw-sitl configs/asymmetric.yaml --speedup 5
+      then a ground station: mavproxy.py --master=udpout:127.0.0.1:5760
+  fgw-sitl configs/two_faps.yaml --airborne --fap-missions --log-dir out/sitl
+
+Bad input is one line on stderr naming the flag or file, exit status 2.
+docs/sitl.md says what behaves like ArduPilot Copter and what does not."""
 
 
 class _UsageError(Exception):
@@ -41,6 +56,31 @@ def parse_out(text: str) -> tuple[str, int]:
     if not 1 <= number <= 65535:
         raise ValueError(f"--out: port must lie in [1, 65535], got {number}")
     return host, number
+
+
+def _check_ports(base_port: int, n_vehicles: int, config_name: str) -> None:
+    """ValueError naming ``--base-port`` when the vehicles' ports do not fit below 65536."""
+    from sitl.server import PORT_STEP
+
+    highest = 65535 - PORT_STEP * (n_vehicles - 1)
+    if not 1 <= base_port <= highest:
+        raise ValueError(
+            f"--base-port: must lie in [1, {highest}] for the {n_vehicles} UAVs of {config_name} "
+            f"(vehicle i listens on P + {PORT_STEP} i), got {base_port}"
+        )
+
+
+def _log_handlers(log_dir: str | None) -> list[logging.Handler]:
+    """stderr, and ``DIR/sitl.log`` with ``--log-dir``; ValueError when DIR cannot be made."""
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    if log_dir:
+        try:
+            Path(log_dir).mkdir(parents=True, exist_ok=True)
+            handlers.append(logging.FileHandler(Path(log_dir) / "sitl.log", encoding="utf-8"))
+        except OSError as exc:
+            raise ValueError(f"--log-dir: cannot write to {log_dir}: "
+                             f"{exc.strerror or exc}") from None
+    return handlers
 
 
 def _signing(key_file: str | None, key_env: str | None) -> Any:
@@ -136,32 +176,47 @@ def build_server(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``fgw-sitl``."""
-    parser = _Parser(prog="fgw-sitl", description=__doc__.split("\n\n")[1])
-    parser.add_argument("config", help="scenario YAML file")
-    parser.add_argument("--speedup", type=float, default=1.0,
-                        help="simulated seconds per wall second (default 1: real time)")
-    parser.add_argument("--base-port", type=int, default=5760,
-                        help="vehicle i listens on 127.0.0.1:(P + 10 i) (default 5760)")
+    parser = _Parser(prog="fgw-sitl", description=_DESCRIPTION, epilog=_EPILOG,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", metavar="CONFIG", help="a scenario YAML file (configs/*.yaml)")
+    parser.add_argument("--speedup", type=float, default=1.0, metavar="K",
+                        help="simulated seconds per wall second; 1 is real time, a huge value "
+                        "(1e9) runs as fast as the machine can (default: %(default)g)")
+    parser.add_argument("--base-port", type=int, default=5760, metavar="P",
+                        help="UDP port of vehicle 0; vehicle i listens on P + 10 i, ArduPilot "
+                        "SITL's numbering (default: %(default)s)")
     parser.add_argument("--out", action="append", default=[], metavar="HOST:PORT",
-                        help="also push every vehicle's stream to this listening address")
-    parser.add_argument("--log-dir", help="write sitl.log and sitl_record.jsonl here")
+                        help="also push every vehicle's stream to this listening ground station "
+                        "(repeatable; default: only to peers that send first)")
+    parser.add_argument("--log-dir", metavar="DIR",
+                        help="write sitl.log and sitl_record.jsonl (a line per simulated second) "
+                        "here (default: log to stderr only)")
     parser.add_argument("--airborne", action="store_true",
-                        help="start the UAVs hovering at their start positions in GUIDED")
+                        help="start the UAVs hovering, armed, in GUIDED at their start positions "
+                        "(default: landed, disarmed, in STABILIZE)")
     parser.add_argument("--fap-missions", action="store_true",
-                        help="preload every FAP's waypoint schedule as its mission (AUTO flies it)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the links and the flight")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="stop after this many simulated seconds (default: run until stopped)")
-    parser.add_argument("--signing-key-file", help="MAVLink 2 signing key (64 hex digits or a "
-                        "passphrase, as MAVProxy's 'signing setup') read from this file")
-    parser.add_argument("--signing-key-env", help="... or from this environment variable")
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+                        help="preload every FAP's waypoint schedule as its mission, flown with "
+                        "AUTO and MISSION_START")
+    parser.add_argument("--seed", type=int, default=0, metavar="N",
+                        help="seed of the links' and the flight model's generators "
+                        "(default: %(default)s)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="stop after S simulated seconds (default: run until stopped)")
+    parser.add_argument("--signing-key-file", metavar="FILE",
+                        help="sign with the MAVLink 2 key in FILE: 64 hex digits, or a passphrase "
+                        "hashed as MAVProxy's 'signing setup' does (default: the key named in "
+                        "the config's service block, else no signing)")
+    parser.add_argument("--signing-key-env", metavar="VAR",
+                        help="... or with the key in environment variable VAR")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log at debug level")
     try:
         args = parser.parse_args(argv)
         if not (args.speedup > 0 and args.speedup < float("inf")):
             raise ValueError(f"--speedup: must be a positive number, got {args.speedup}")
         if not 1 <= args.base_port <= 65535:
             raise ValueError(f"--base-port: must lie in [1, 65535], got {args.base_port}")
+        if args.seed < 0:
+            raise ValueError(f"--seed: must be a non-negative integer, got {args.seed}")
         if args.duration is not None and not args.duration > 0:
             raise ValueError(f"--duration: must be positive, got {args.duration}")
         outs = [parse_out(o) for o in args.out]
@@ -171,18 +226,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             scenario = load_scenario(args.config)
         except ConfigError as exc:
             raise ValueError(str(exc).splitlines()[0]) from None
+        _check_ports(args.base_port, 1 + len(scenario.faps), Path(args.config).name)
         key_file, key_env = args.signing_key_file, args.signing_key_env
         if not key_file and not key_env:
             key_file, key_env = _config_signing(scenario, Path(args.config))
         signing = _signing(key_file, key_env)
+        handlers = _log_handlers(args.log_dir)
     except (_UsageError, ValueError) as exc:
         print(f"fgw-sitl: error: {exc}", file=sys.stderr)
         return 2
 
-    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
-    if args.log_dir:
-        Path(args.log_dir).mkdir(parents=True, exist_ok=True)
-        handlers.append(logging.FileHandler(Path(args.log_dir) / "sitl.log", encoding="utf-8"))
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
                         handlers=handlers, force=True)

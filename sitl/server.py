@@ -34,10 +34,12 @@ from sitl.codec import MavParser, SigningConfig
 from sitl.vehicle import CopterVehicle
 from sitl.world import SitlWorld
 
-__all__ = ["SitlServer", "Endpoint", "radio_names", "PEER_TIMEOUT_S"]
+__all__ = ["SitlServer", "Endpoint", "radio_names", "PEER_TIMEOUT_S", "PORT_STEP"]
 
 log = logging.getLogger("sitl.server")
 
+#: Vehicle ``i`` listens on ``base_port + PORT_STEP * i`` (ArduPilot SITL's instance numbering).
+PORT_STEP = 10
 #: A peer that has sent nothing for this long (wall seconds) is no longer sent to.
 PEER_TIMEOUT_S = 10.0
 #: How often dropped-input counts are logged, wall seconds.
@@ -109,7 +111,7 @@ class SitlServer:
             raise ValueError("vehicles must match the world's vehicles one to one")
         if not (isinstance(speedup, int | float) and math.isfinite(speedup) and speedup > 0):
             raise ValueError(f"speedup must be a positive number, got {speedup!r}")
-        if not 1 <= int(base_port) <= 65535 - 10 * (len(vehicles) - 1):
+        if not 1 <= int(base_port) <= 65535 - PORT_STEP * (len(vehicles) - 1):
             raise ValueError(f"base_port {base_port} leaves no room for {len(vehicles)} vehicles")
         self.world = world
         self.vehicles = list(vehicles)
@@ -137,7 +139,7 @@ class SitlServer:
         """Bind every endpoint; returns (name, host, port) per vehicle."""
         out = []
         for i, v in enumerate(self.vehicles):
-            port = self.base_port + 10 * i
+            port = self.base_port + PORT_STEP * i
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             try:
                 sock.bind((self.host, port))
