@@ -235,13 +235,61 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+# --- scenarios ------------------------------------------------------------------------------
+def _cmd_scenarios_generate(args: argparse.Namespace) -> int:
+    from fgw_service.policy.scenarios import HELDOUT_SEED, generate
+
+    if args.seed == HELDOUT_SEED and not args.heldout:
+        raise UsageError(
+            f"--seed {HELDOUT_SEED} draws the held-out suite, which nothing may train or tune "
+            "on; pass --heldout to write it anyway"
+        )
+    paths = generate(
+        args.count, args.seed, args.out, prefix=args.prefix, stratified=args.stratified
+    )
+    for path in paths:
+        print(path)
+    print(f"wrote {len(paths)} scenarios to {args.out} (each checked)", file=sys.stderr)
+    return 0
+
+
+def _add_scenarios(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "scenarios",
+        help="random scenarios from the documented distribution",
+        description="Scenario files drawn from the distribution that the controllers and the "
+        "general policy are measured on (fgw_service/policy/scenarios.py, docs/evaluation.md).",
+    )
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser,
+                               required=True)
+    g = actions.add_parser(
+        "generate",
+        help="write N valid scenario files",
+        description="Draw N scenarios with a seed (same seed, same files) and write them as "
+        "DIR/PREFIX-SEED-K.yaml; each one is loaded back as `check` does.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    g.add_argument("--count", type=_positive_int, default=10, help="how many scenarios")
+    g.add_argument("--seed", type=_non_negative_int, default=0, help="the draw's seed")
+    g.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    g.add_argument("--prefix", default="gen", help="file and scenario name prefix")
+    g.add_argument("--stratified", action="store_true",
+                   help="cycle through every FAP count and traffic mode instead of drawing them")
+    g.add_argument("--heldout", action="store_true",
+                   help="allow the held-out suite's seed (docs/evaluation.md)")
+    g.set_defaults(func=_cmd_scenarios_generate)
+
+
 # --- the parser -------------------------------------------------------------------------------
 def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Every subcommand that exists."""
     from fgw_service.radio.cli import register as add_radio
     from fgw_service.service.cli import register as add_service
 
-    return [_add_check, add_radio, _add_train, _add_evaluate, _add_sweep, add_service]
+    return [
+        _add_check, add_radio, _add_train, _add_evaluate, _add_sweep, _add_scenarios,
+        add_service,
+    ]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -230,8 +230,17 @@ class EpisodeSettings(_Strict):
     # the action shim's runaway bound: a setpoint never more than this from the flown FGW
     max_lead_m: float | None = Field(50.0, gt=0)
     length_s: float = Field(100.0, gt=0, le=86_400)
+    # the steady-state horizon (docs/evaluation.md): null is STEADY_STATE_S, and for FAPs that
+    # fly a plan at least STEADY_STATE_AFTER_ARRIVAL_S past the last arrival
+    steady_state_s: float | None = Field(None, gt=0, le=86_400)
     random_start: bool = False
     seed: Annotated[int, Field(ge=0)] = 0
+
+
+#: the steady-state horizon's default: a service flies for hours, an evaluation must at least
+#: outlast a few retries of a link that settled a rate low (docs/evaluation.md, "Horizons")
+STEADY_STATE_S = 300.0
+STEADY_STATE_AFTER_ARRIVAL_S = 200.0
 
 
 class ObservationSettings(_Strict):
@@ -427,6 +436,12 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _check_topology(self) -> Scenario:
+        steady = self.episode.steady_state_s
+        if steady is not None and steady < self.episode.length_s:
+            raise ValueError(
+                f"episode.steady_state_s ({steady:g}) must be at least episode.length_s "
+                f"({self.episode.length_s:g})"
+            )
         lead = self.episode.max_lead_m
         if lead is not None and lead < self.episode.step_m:
             raise ValueError(f"episode.max_lead_m ({lead}) must be at least step_m")
@@ -487,6 +502,24 @@ class Scenario(_Strict):
     def faps(self) -> list[Node]:
         """The Flying Access Points, in the config's order."""
         return [n for n in self.nodes if n.role is Role.FAP]
+
+    @property
+    def last_arrival_s(self) -> float:
+        """When the last FAP reaches its last waypoint (0 when every FAP hovers)."""
+        return max((w.t_s for f in self.faps for w in f.waypoints), default=0.0)
+
+    @property
+    def steady_state_s(self) -> float:
+        """The steady-state horizon: ``episode.steady_state_s``, or by default
+        :data:`STEADY_STATE_S` and at least :data:`STEADY_STATE_AFTER_ARRIVAL_S` past the last
+        FAP arrival, never shorter than the paper's ``episode.length_s``."""
+        if self.episode.steady_state_s is not None:
+            return float(self.episode.steady_state_s)
+        return max(
+            STEADY_STATE_S,
+            self.last_arrival_s + STEADY_STATE_AFTER_ARRIVAL_S,
+            self.episode.length_s,
+        )
 
     def link(self, source: str, sink: str) -> LinkSettings:
         """The link ``source -> sink``; ``KeyError`` naming both when there is none."""

@@ -137,3 +137,18 @@ def test_waypoints_must_move_forward_in_time(write_yaml) -> None:
 def test_relative_signing_key_file_is_relative_to_the_config(write_yaml, tmp_path) -> None:
     s = load_scenario(write_yaml(MINIMAL + "service: {signing_key_file: keys/fgw.key}\n"))
     assert s.service.signing_key_file == str(tmp_path.resolve() / "keys" / "fgw.key")
+
+
+def test_steady_state_horizon_defaults_and_bounds(write_yaml) -> None:
+    """300 s by default, at least 200 s past the last FAP arrival, never shorter than the paper's
+    episode; an explicit value shorter than the episode is refused, naming the key."""
+    tiny = load_scenario(write_yaml(MINIMAL))
+    assert tiny.steady_state_s == 300.0
+    moving = load_scenario(CONFIGS / "moving_fap.yaml")
+    assert moving.last_arrival_s == 186.0 and moving.steady_state_s == 386.0
+    long = load_scenario(write_yaml(MINIMAL + "episode: {length_s: 500}\n"))
+    assert long.steady_state_s == 500.0
+    set_ = load_scenario(write_yaml(MINIMAL + "episode: {steady_state_s: 900}\n"))
+    assert set_.steady_state_s == 900.0
+    with pytest.raises(ConfigError, match=r"steady_state_s \(50\) must be at least"):
+        load_scenario(write_yaml(MINIMAL + "episode: {steady_state_s: 50}\n"))

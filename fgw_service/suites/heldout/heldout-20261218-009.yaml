@@ -1,0 +1,29 @@
+# Drawn by fgw-service scenarios generate --seed 20261218 (scenario 9 of the draw);
+# the distribution: fgw_service/policy/scenarios.py.
+name: heldout-20261218-009
+description: 'generated: 1 FAP (1 moving), relayed traffic, Backhaul 20.5 dBm, FGW 16.5 dBm'
+venue: {width_m: 1050.0, height_m: 1100.0, altitude_m: 45.0}
+nodes:
+- name: backhaul
+  role: backhaul
+  position_m: [625.0, 25.0]
+- name: fgw
+  role: fgw
+  position_m: [1050.0, 200.0]
+- name: fap1
+  role: fap
+  position_m: &id001 [0.0, 875.0]
+  waypoints:
+  - t_s: 12.0
+    position_m: *id001
+  - t_s: 187.0
+    position_m: [600.0, 75.0]
+  - t_s: 248.0
+    position_m: [675.0, 550.0]
+radio: {min_rssi_dbm: null, error_model: yans}
+links:
+- {source: backhaul, sink: fgw, tx_power_dbm: 20.5}
+- {source: fgw, sink: fap1, tx_power_dbm: 16.5}
+traffic: {mode: relayed}
+episode: {decision_interval_s: 1.0, step_m: 25.0, length_s: 288.0}
+reward: {kind: throughput_balance, imbalance_weight: 2.0, scale: 0.1}

@@ -1,0 +1,26 @@
+# Drawn by fgw-service scenarios generate --seed 20261218 (scenario 19 of the draw);
+# the distribution: fgw_service/policy/scenarios.py.
+name: heldout-20261218-019
+description: 'generated: 2 FAPs (0 moving), per_link traffic, Backhaul 16.5 dBm, FGW 15.5 dBm'
+venue: {width_m: 1175.0, height_m: 1125.0, altitude_m: 50.0}
+nodes:
+- name: backhaul
+  role: backhaul
+  position_m: [500.0, 250.0]
+- name: fgw
+  role: fgw
+  position_m: [450.0, 950.0]
+- name: fap1
+  role: fap
+  position_m: [50.0, 675.0]
+- name: fap2
+  role: fap
+  position_m: [375.0, 875.0]
+radio: {min_rssi_dbm: null, error_model: yans}
+links:
+- {source: backhaul, sink: fgw, tx_power_dbm: 16.5}
+- {source: fgw, sink: fap1, tx_power_dbm: 15.5}
+- {source: fgw, sink: fap2, tx_power_dbm: 15.5}
+traffic: {mode: per_link}
+episode: {decision_interval_s: 1.0, step_m: 25.0, length_s: 120.0}
+reward: {kind: throughput_balance, imbalance_weight: 2.0, scale: 0.1}
