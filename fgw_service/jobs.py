@@ -1,0 +1,290 @@
+"""Independent jobs (evaluation episodes, suite scenarios, training seeds) run on a backend.
+
+Work that outgrows one core is a list of independent jobs: a module-level function and its
+arguments, each job carrying its own seeds, so its result does not depend on where or when it
+runs. A backend runs them and hands back every result keyed by the job's name:
+
+* :class:`InlineBackend` (``workers=1``): in this process, one after another;
+* :class:`ProcessBackend` (``--workers N``, the default for N > 1): a local pool of N processes
+  started with ``spawn`` (no inherited threads or locks from torch or numba);
+* :class:`RayBackend` (``--ray`` or ``--ray ADDRESS``): Ray tasks, on a Ray started for the run
+  or on an existing cluster (``pip install 'fgw-service[ray]'``; docs/distributed.md).
+
+The same jobs give the same results on every backend, bit for bit: a job's computation is the
+same wherever it runs. A worker that dies mid-job (killed, out of memory) costs that job a retry
+(``retries``, default 2); a job whose function raises is not retried (the same inputs would
+raise again) and, like a job that exhausted its retries, is reported in :class:`JobReport`'s
+``failed`` with the reason, never dropped. :func:`require_all` turns failures into one error
+naming every failed job.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+__all__ = [
+    "InlineBackend",
+    "Job",
+    "JobReport",
+    "JobsFailed",
+    "ProcessBackend",
+    "RayBackend",
+    "make_backend",
+    "require_all",
+    "run_jobs",
+]
+
+#: retries of a job whose worker died under it
+DEFAULT_RETRIES = 2
+
+Progress = Callable[[str, int, int], None]  # (job name, jobs done, jobs in all)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: ``fn(*args, **kwargs)``. ``fn`` must be a module-level function (it
+    is sent to other processes by reference) and ``name`` unique within a run."""
+
+    name: str
+    fn: Callable[..., Any]
+    args: tuple = ()
+    kwargs: dict = field(default_factory=dict)
+
+    def run(self) -> Any:
+        return self.fn(*self.args, **self.kwargs)
+
+
+@dataclass
+class JobReport:
+    """What a run produced: ``results[name]`` for every job that finished, ``failed[name]``
+    (the reason, one line or a traceback) for every one that did not, ``attempts[name]``."""
+
+    results: dict[str, Any] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
+    attempts: dict[str, int] = field(default_factory=dict)
+    backend: str = ""
+
+
+class JobsFailed(RuntimeError):
+    """Some jobs did not finish; the message names each and why."""
+
+
+def require_all(report: JobReport) -> dict[str, Any]:
+    """The results, or :class:`JobsFailed` naming every job that did not finish."""
+    if report.failed:
+        lines = [f"{name}: {why.strip().splitlines()[-1]}" for name, why in report.failed.items()]
+        raise JobsFailed(
+            f"{len(report.failed)} of {len(report.failed) + len(report.results)} jobs failed "
+            f"on the {report.backend} backend: " + "; ".join(lines)
+        )
+    return report.results
+
+
+class Backend(Protocol):
+    name: str
+
+    def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport: ...
+
+
+def _check(jobs: Sequence[Job]) -> None:
+    names = [j.name for j in jobs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"jobs: duplicate names {dup}")
+    for j in jobs:
+        if not isinstance(j, Job):
+            raise TypeError(f"jobs: expected Job, got {type(j).__name__}")
+
+
+def _call(job: Job) -> Any:
+    return job.run()
+
+
+class InlineBackend:
+    """Every job in this process, in order (``workers=1``)."""
+
+    name = "inline"
+
+    def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport:
+        _check(jobs)
+        report = JobReport(backend=self.name)
+        for k, job in enumerate(jobs, start=1):
+            report.attempts[job.name] = 1
+            try:
+                report.results[job.name] = job.run()
+            except Exception:  # noqa: BLE001 - reported by name, never lost
+                report.failed[job.name] = traceback.format_exc()
+            if progress:
+                progress(job.name, k, len(jobs))
+        return report
+
+
+class ProcessBackend:
+    """A local pool of ``workers`` spawned processes.
+
+    When a worker dies, the pool breaks and every job in flight on it is lost with it, the
+    innocent ones too. Those jobs then run again *isolated*, each in a process of its own
+    (``workers`` at a time), so a death is charged to the job that caused it: a job is retried
+    up to ``retries`` times after its first attempt, then reported."""
+
+    name = "process"
+
+    def __init__(self, workers: int, retries: int = DEFAULT_RETRIES) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+            raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+        self.workers = workers
+        self.retries = retries
+        self._context = multiprocessing.get_context("spawn")
+
+    def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport:
+        _check(jobs)
+        report = JobReport(backend=self.name)
+        state = {"done": 0}
+
+        def finished(job: Job) -> None:
+            state["done"] += 1
+            if progress:
+                progress(job.name, state["done"], len(jobs))
+
+        lost: list[Job] = []
+        with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context) as pool:
+            futures = {pool.submit(_call, job): job for job in jobs}
+            for future in cf.as_completed(futures):
+                job = futures[future]
+                report.attempts[job.name] = 1
+                try:
+                    report.results[job.name] = future.result()
+                except cf.process.BrokenProcessPool:
+                    lost.append(job)
+                    continue
+                except Exception:  # noqa: BLE001 - the job itself raised: reported
+                    report.failed[job.name] = traceback.format_exc()
+                finished(job)
+        if lost:
+            with cf.ThreadPoolExecutor(max_workers=self.workers) as threads:
+                for job in threads.map(lambda j: self._isolated(j, report), lost):
+                    finished(job)
+        return report
+
+    def _isolated(self, job: Job, report: JobReport) -> Job:
+        """Run ``job`` alone in fresh processes until it finishes or exhausts its retries."""
+        for _ in range(self.retries):
+            report.attempts[job.name] += 1
+            with cf.ProcessPoolExecutor(max_workers=1, mp_context=self._context) as one:
+                try:
+                    report.results[job.name] = one.submit(_call, job).result()
+                    return job
+                except cf.process.BrokenProcessPool:
+                    continue
+                except Exception:  # noqa: BLE001 - the job itself raised: reported
+                    report.failed[job.name] = traceback.format_exc()
+                    return job
+        report.failed[job.name] = (
+            f"its worker process died in each of {report.attempts[job.name]} attempts "
+            "(killed, or out of memory)"
+        )
+        return job
+
+
+class RayBackend:
+    """Ray tasks, one per job, on a local Ray started for the run (``address=None``) or an
+    existing cluster (``address``, e.g. ``ray://head:10001`` or ``head:6379``). Ray retries a
+    task whose worker died (``max_retries``); the package must be importable on every node."""
+
+    name = "ray"
+
+    def __init__(
+        self,
+        address: str | None = None,
+        retries: int = DEFAULT_RETRIES,
+        num_cpus: int | None = None,
+    ) -> None:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ValueError(
+                "the Ray backend needs Ray: pip install 'fgw-service[ray]' (docs/distributed.md)"
+            ) from None
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+            raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+        self.address = address
+        self.retries = retries
+        self.num_cpus = num_cpus
+
+    def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport:
+        import ray
+        from ray.exceptions import RayTaskError, TaskCancelledError, WorkerCrashedError
+
+        _check(jobs)
+        report = JobReport(backend=self.name)
+        started = not ray.is_initialized()
+        if started:
+            kwargs: dict[str, Any] = {
+                "include_dashboard": False,
+                "logging_level": "ERROR",
+                "log_to_driver": False,
+            }
+            if self.address:
+                kwargs["address"] = self.address
+            else:
+                kwargs["num_cpus"] = self.num_cpus or os.cpu_count()
+                # a local Ray's workers inherit this environment: give them this import path
+                os.environ["PYTHONPATH"] = os.pathsep.join(_path())
+            ray.init(**kwargs)
+        try:
+            remote = ray.remote(max_retries=self.retries, retry_exceptions=False)(_call)
+            refs = {}
+            for job in jobs:
+                report.attempts[job.name] = 1
+                refs[remote.remote(job)] = job
+            remaining = list(refs)
+            done = 0
+            while remaining:
+                ready, remaining = ray.wait(remaining, num_returns=1)
+                job = refs[ready[0]]
+                try:
+                    report.results[job.name] = ray.get(ready[0])
+                except RayTaskError as exc:
+                    report.failed[job.name] = str(exc)
+                except (WorkerCrashedError, TaskCancelledError, ray.exceptions.RayError) as exc:
+                    report.failed[job.name] = (
+                        f"its worker died ({type(exc).__name__}) after {self.retries} retries"
+                    )
+                done += 1
+                if progress:
+                    progress(job.name, done, len(jobs))
+        finally:
+            if started:
+                ray.shutdown()
+        return report
+
+
+def _path() -> list[str]:
+    import sys
+
+    return [p for p in sys.path if p and os.path.isdir(p)]
+
+
+def make_backend(workers: int = 1, ray: str | bool | None = None) -> Backend:
+    """The backend a command line asks for: ``ray`` (True: a local Ray; a string: a cluster's
+    address) wins over ``workers``; ``workers`` 1 runs inline, more a process pool."""
+    if ray:
+        return RayBackend(address=None if ray is True else str(ray), num_cpus=None)
+    if workers == 1:
+        return InlineBackend()
+    return ProcessBackend(workers)
+
+
+def run_jobs(
+    jobs: Sequence[Job], backend: Backend | None = None, progress: Progress | None = None
+) -> JobReport:
+    """Run ``jobs`` on ``backend`` (inline by default)."""
+    return (backend or InlineBackend()).run(list(jobs), progress)
