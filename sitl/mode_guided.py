@@ -58,10 +58,16 @@ class ModeGuided(HoldingMode):
         return True
 
     # ------------------------------------------------------------------ target messages
+    def _takes_targets(self) -> bool:
+        """True in GUIDED; targets are ignored (and counted) in every other mode, as ArduPilot."""
+        if self.v.mode != CopterMode.GUIDED:
+            self.v.count("position target outside GUIDED")
+            return False
+        return True
+
     def on_set_position_target_local_ned(self, msg: Any) -> None:
         v = self.v
-        if v.mode != CopterMode.GUIDED:
-            v.count("position target outside GUIDED")
+        if not self._takes_targets():
             return
         mask = int(msg.type_mask)
         frame = int(msg.coordinate_frame)
@@ -87,8 +93,7 @@ class ModeGuided(HoldingMode):
 
     def on_set_position_target_global_int(self, msg: Any) -> None:
         v = self.v
-        if v.mode != CopterMode.GUIDED:
-            v.count("position target outside GUIDED")
+        if not self._takes_targets():
             return
         mask = int(msg.type_mask)
         pos_enu = None
