@@ -6,6 +6,7 @@ import copy
 import logging
 import os
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -166,6 +167,11 @@ def test_radio_metrics_published_and_match_the_radio_module():
 
 def test_garbage_floods_and_foreign_sysids_survived(sitl, caplog):
     caplog.set_level(logging.INFO, logger="sitl")
+    # The receive buffer Linux gives by default (net.core.rmem_max 212992, doubled): the SITL
+    # asks for 1 MiB, which a machine with a larger rmem_max grants and one with the default
+    # does not; at the default the flood below overflows the queue and the kernel drops the
+    # excess. Pinned so that the test exercises that on every machine.
+    sitl.server.endpoints[0].sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 212992)
     c = Client(sitl.port(0))
     assert c.wait("HEARTBEAT") is not None
     sock = c.conn.port
@@ -189,10 +195,27 @@ def test_garbage_floods_and_foreign_sysids_survived(sitl, caplog):
     for _ in range(1000):  # a flood of requests and of commands for another system
         c.mav.param_request_list_send(1, 1)
         c.command(400, 1, target_system=9)
-    # A repeated PARAM_REQUEST_LIST restarts the list (ArduPilot), it does not queue another: at
-    # most one list per tick that read requests (about ten), never a thousand lists.
+    # Until the SITL has read its way through the flood, its receive queue is full and the
+    # kernel drops whatever else arrives, a request included (once in five CI runs the request
+    # below was sent into a full queue). So ask for a TIMESYNC, again every 0.2 s, until one is
+    # answered: the queue is first in, first out, so the answer says that everything sent before
+    # that request has been read or dropped, and that the queue has room again.
     n_params = len(sitl.server.vehicles[0].params.specs)
-    index = [m.param_index for m in c.collect("PARAM_VALUE", 1.0)]
+    index, caught_up, last_ask = [], False, 0.0
+    deadline = time.monotonic() + 5.0  # the SITL reads 200 datagrams a tick: well within
+    while time.monotonic() < deadline and not (caught_up and index[-1:] == [n_params - 1]):
+        if not caught_up and time.monotonic() - last_ask > 0.2:
+            c.mav.timesync_send(0, 4242)
+            last_ask = time.monotonic()
+        m = c.conn.recv_match(type=["PARAM_VALUE", "TIMESYNC"], blocking=True, timeout=0.05)
+        if m is not None and m.get_type() == "TIMESYNC":
+            caught_up = caught_up or m.ts1 == 4242
+        elif m is not None:
+            index.append(m.param_index)
+    assert caught_up, "the SITL did not work through the flood within 5 s"
+    # A repeated PARAM_REQUEST_LIST restarts the list (ArduPilot), it does not queue another: at
+    # most one list per tick that read requests (about ten), never a thousand lists; the last
+    # one, sent after the flood was read, is whole.
     assert index[-n_params:] == list(range(n_params)), index[-n_params:]
     assert index.count(0) < 250, f"{index.count(0)} parameter lists for 1000 requests"
 
