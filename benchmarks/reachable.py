@@ -43,11 +43,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from fgw_service.config import Scenario, load_scenario  # noqa: E402
 from fgw_service.policy.actions import Action  # noqa: E402
 from fgw_service.policy.baselines import grid_action_towards  # noqa: E402
-from fgw_service.policy.evaluate import policy_controller, run_episode  # noqa: E402
+from fgw_service.policy.episode import policy_controller, run_episode  # noqa: E402
 from fgw_service.policy.oracle import flown_oracle, oracle  # noqa: E402
 from fgw_service.policy.shipped import shipped_policy  # noqa: E402
 from fgw_service.policy.train import load_policy  # noqa: E402
-from fgw_service.world import make_link  # noqa: E402
+from fgw_service.topology import Topology  # noqa: E402
+from fgw_service.world import SAMPLE_INTERVAL_S, make_link  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 SCENARIOS = ("asymmetric", "moving_fap", "two_faps")
@@ -92,8 +93,9 @@ def snap(p: np.ndarray, step: float) -> tuple[float, float]:
 def peers(s: Scenario) -> dict[str, tuple[np.ndarray, float]]:
     """Each peer of the FGW: its final position and the time it gets there."""
     out = {}
-    for link in s.links:
-        node = s.fgw_peer(link)
+    topo = Topology.from_scenario(s)
+    for i in range(len(topo.links)):
+        node = topo.peer(i)
         arrive = max((w.t_s for w in node.waypoints), default=0.0)
         out[node.name] = (np.asarray(s.final_position3_m(node)[:2], float), float(arrive))
     return out
@@ -127,10 +129,12 @@ def link_study(s: Scenario, cell: tuple[float, float]) -> list[dict]:
     alone: fresh at the cell's distance, flown straight in at 10 m/s, and flown in after each dip
     (to 50-350 m, holding 3 s or 15 s); the share of 20 seeds that reach the fresh level."""
     out = []
-    start = np.asarray(s.fgw.position_m[:2], float)
+    topo = Topology.from_scenario(s)
+    start = np.asarray(topo.fgw.position_m[:2], float)
     length = int(s.episode.length_s)
-    for index, link in enumerate(s.links):
-        node = s.fgw_peer(link)
+    samples = round(1.0 / SAMPLE_INTERVAL_S)  # a second's
+    for index, link in enumerate(topo.links):
+        node = topo.peer(index)
         if node.waypoints:
             continue
         peer = np.asarray(node.position_m[:2], float)
@@ -142,9 +146,12 @@ def link_study(s: Scenario, cell: tuple[float, float]) -> list[dict]:
             ts, ds = zip(*path, strict=True)
             res = []
             for seed in range(LINK_SEEDS):
-                lk = make_link(s, index, seed)
+                lk = make_link(topo, index, seed)
                 per = [
-                    lk.advance(np.interp(sec + np.arange(10) * 0.1, ts, ds), 0.1).throughput_mbps
+                    lk.advance(
+                        np.interp(sec + np.arange(samples) * SAMPLE_INTERVAL_S, ts, ds),
+                        SAMPLE_INTERVAL_S,
+                    ).throughput_mbps
                     for sec in range(length)
                 ]
                 res.append(np.mean(per[-20:]))

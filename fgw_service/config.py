@@ -3,7 +3,9 @@
 One loader serves every room: the radio, the flight model, the gymnasium env, the SITL and the
 daemon all read a :class:`Scenario`. Every problem is reported as a :class:`ConfigError` whose
 message names the file, the key path (``links[1].tx_power_dbm``) and what is wrong; unknown keys
-are errors, never silently ignored, and so are duplicate keys in a YAML mapping.
+are errors, never silently ignored, and so are duplicate keys in a YAML mapping. The rules for
+nodes and links, and what they mean (link ends, flows, offered loads, the balanced nodes), are
+:mod:`fgw_service.topology`'s; this module applies the rules when a scenario loads.
 
 The YAML layout (see ``configs/*.yaml`` for complete examples)::
 
@@ -26,7 +28,6 @@ The YAML layout (see ``configs/*.yaml`` for complete examples)::
 from __future__ import annotations
 
 from collections.abc import Mapping
-from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -42,6 +43,7 @@ from pydantic import (
 
 from fgw_service.flight.settings import FlightLimits
 from fgw_service.radio import defaults as rd
+from fgw_service.topology import Role, check_links, check_nodes
 
 _FLIGHT = FlightLimits()
 
@@ -85,14 +87,6 @@ class _Strict(BaseModel):
 FiniteFloat = float  # every float in a settings block is finite (allow_inf_nan=False above)
 PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegativeFloat = Annotated[float, Field(ge=0)]
-
-
-class Role(StrEnum):
-    """What a node does in the relay network."""
-
-    BACKHAUL = "backhaul"
-    FGW = "fgw"
-    FAP = "fap"
 
 
 class Home(_Strict):
@@ -430,18 +424,8 @@ class Scenario(_Strict):
         lead = self.episode.max_lead_m
         if lead is not None and lead < self.episode.step_m:
             raise ValueError(f"episode.max_lead_m ({lead}) must be at least step_m")
-        names = [n.name for n in self.nodes]
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            raise ValueError(f"nodes: duplicate names {duplicates}")
-        by_role = {role: [n for n in self.nodes if n.role is role] for role in Role}
-        for role in (Role.BACKHAUL, Role.FGW):
-            if len(by_role[role]) != 1:
-                raise ValueError(
-                    f"nodes: need exactly one node with role {role.value}, got {len(by_role[role])}"
-                )
-        if not by_role[Role.FAP]:
-            raise ValueError("nodes: need at least one node with role fap")
+        roles = [(n.name, n.role) for n in self.nodes]
+        check_nodes(roles)
         for i, node in enumerate(self.nodes):
             points = [node.position_m] + [w.position_m for w in node.waypoints]
             for p in points:
@@ -456,20 +440,7 @@ class Scenario(_Strict):
                 x, y = (sw.start_m[i] + k * sw.step_m[i] for i in (0, 1))
                 if not self.venue.contains(x, y):
                     raise ValueError(f"sweep: position {k} ({x:g}, {y:g}) lies outside the venue")
-        role_of = {n.name: n.role for n in self.nodes}
-        for i, link in enumerate(self.links):
-            for end in ("source", "sink"):
-                if getattr(link, end) not in role_of:
-                    raise ValueError(
-                        f"links[{i}].{end}: unknown node {getattr(link, end)!r}; nodes are {names}"
-                    )
-        fgw = self.fgw.name
-        expected = [(self.backhaul.name, fgw)] + [(fgw, f.name) for f in self.faps]
-        got = [(link.source, link.sink) for link in self.links]
-        if sorted(got) != sorted(expected):
-            want = ", ".join(f"{a} -> {b}" for a, b in expected)
-            have = ", ".join(f"{a} -> {b}" for a, b in got)
-            raise ValueError(f"links: need exactly {want}; got {have}")
+        check_links(roles, [(link.source, link.sink) for link in self.links])
         return self
 
     # --- convenient views -------------------------------------------------------------------
@@ -494,11 +465,6 @@ class Scenario(_Strict):
             if link.source == source and link.sink == sink:
                 return link
         raise KeyError(f"no link {source} -> {sink} in scenario {self.name!r}")
-
-    def fgw_peer(self, link: LinkSettings) -> Node:
-        """The node at the other end of one of the FGW's links (the Backhaul or a FAP)."""
-        name = link.source if link.sink == self.fgw.name else link.sink
-        return next(n for n in self.nodes if n.name == name)
 
     def point3_m(self, p: list[float]) -> tuple[float, float, float]:
         """A configured [x, y] or [x, y, z] in 3-D: z defaults to the venue's flight altitude."""

@@ -1,29 +1,41 @@
 """The world: JSBSim-flown UAVs and the Wi-Fi links between them, advanced together.
 
-One simulation core serves the gymnasium env, the evaluator and the SITL. Each call to
-:meth:`World.advance` flies the fleet for a while in lock-step, samples the flown positions every
-``sample_interval_s`` and feeds every link the distance its two ends actually had at each sample,
-so the links (and Minstrel-HT's memory) see every metre of the path, overshoot included.
+Owns the one simulation step that joins flight and radio, used by the gymnasium env, the
+evaluator and the SITL alike, and the radio model's links as the scenario configures them
+(:func:`make_link`, :func:`link_params`) at :data:`SAMPLE_INTERVAL_S`, the one sampling of the
+flown path. Who sits at each end of a link, the offered loads and how a FAP's end-to-end
+throughput is composed are the :class:`~fgw_service.topology.Topology`'s.
+
+* :meth:`World.advance` flies the fleet for a while in lock-step, samples the flown positions
+  every :data:`SAMPLE_INTERVAL_S` and runs every link along the distances its two ends actually
+  had at each sample (:meth:`World.run_links`), so the links (and Minstrel-HT's memory) see every
+  metre of the path, overshoot included.
+* The SITL, which answers MAVLink between steps, drives the same pieces at its own cadence:
+  :meth:`World.fly` (every vehicle by one tick, a failing one frozen while the others fly on),
+  then :meth:`World.run_links` over the path it sampled.
 
 Nodes: the Backhaul stands still at its configured position (a ground node on a mast, at the
-scenario's altitude); the FGW and every FAP are :class:`~fgw_service.flight.Multirotor` vehicles.
-FAPs with waypoints follow them; the FGW flies the position targets it is given.
+scenario's altitude); the FGW and every FAP are :class:`~fgw_service.flight.Multirotor` vehicles,
+in the topology's vehicle order (the FGW first). FAPs with waypoints follow them; the FGW flies
+the position targets it is given.
 
 Metrics per interval: every link's :class:`~fgw_service.radio.IntervalReport` (throughput, mean
-SNR at its receiver, MCS use) and every FAP's throughput. With ``traffic.mode: per_link`` a FAP's
-throughput is that of its FGW -> FAP link; with ``relayed`` it is bounded by both hops, the
-Backhaul -> FGW link carrying every FAP's flow (:func:`fgw_service.radio.relay_throughput`).
+SNR at its receiver, MCS use) and every FAP's end-to-end throughput
+(:meth:`~fgw_service.topology.Topology.fap_throughputs_mbps`: its own link's with
+``traffic.mode: per_link``, bounded by both hops with ``relayed``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fgw_service.config import LinkSettings, Node, Scenario
 from fgw_service.flight import Fleet, FlightLimits, GeoFrame, Multirotor, Venue, Waypoint
-from fgw_service.radio import IntervalReport, Link, LinkParams, relay_throughput
+from fgw_service.radio import IntervalReport, Link, LinkParams
+from fgw_service.topology import Topology, TopologyLink
 
 __all__ = [
     "World",
@@ -32,7 +44,8 @@ __all__ = [
     "link_params",
     "link_snr_db",
     "make_link",
-    "offered_load_mbps",
+    "LinkInterval",
+    "SAMPLE_INTERVAL_S",
 ]
 
 #: How often the flown path is sampled for the links, s. 0.1 s is finer than Minstrel-HT's 50 ms
@@ -59,23 +72,19 @@ def link_params(link: LinkSettings) -> LinkParams:
     )
 
 
-def offered_load_mbps(scenario: Scenario, index: int) -> float:
-    """The load the scenario offers its link ``index``: its own, except that with relayed
-    traffic the Backhaul -> FGW link (index 0) carries every FAP flow's load."""
-    if index == 0 and scenario.traffic.mode == "relayed":
-        return sum(link.offered_load_mbps for link in scenario.links[1:])
-    return scenario.links[index].offered_load_mbps
-
-
-def make_link(scenario: Scenario, index: int, seed: int | np.random.Generator) -> Link:
-    """A fresh :class:`Link` for the scenario's link ``index``."""
-    settings = scenario.links[index]
+def make_link(
+    where: Scenario | Topology, index: int, seed: int | np.random.Generator
+) -> Link:
+    """A fresh :class:`Link` for link ``index`` of a scenario (or of its topology), carrying the
+    load the topology offers it."""
+    link: TopologyLink = Topology.of(where).links[index]
+    settings = link.settings
     return Link(
         link_params(settings),
         rate_manager=settings.rate_manager,
         error_model=settings.error_model,
         seed=seed,
-        offered_load_mbps=offered_load_mbps(scenario, index),
+        offered_load_mbps=link.offered_load_mbps,
         packet_bytes=settings.packet_bytes,
         constant_mcs=7 if settings.constant_mcs is None else settings.constant_mcs,
     )
@@ -89,6 +98,15 @@ def link_snr_db(settings: LinkSettings, distance_m: np.ndarray | float) -> np.nd
 def flight_limits(scenario: Scenario) -> FlightLimits:
     """The flight model's limits for a scenario."""
     return FlightLimits.from_settings(scenario.flight)
+
+
+@dataclass(frozen=True)
+class LinkInterval:
+    """Every link run along one flown path (:meth:`World.run_links`)."""
+
+    reports: list[IntervalReport]  # per link, in the scenario's link order
+    distances_m: list[np.ndarray] = field(repr=False)  # per link, one value per sample
+    fap_throughputs_mbps: list[float]  # per FAP, in the scenario's order: its flow's
 
 
 @dataclass(frozen=True)
@@ -131,15 +149,14 @@ class World:
         airborne: bool = True,
     ) -> None:
         self.scenario = scenario
+        self.topology = Topology.from_scenario(scenario)
         venue = scenario.venue
         self.home = GeoFrame.from_home(venue.home)
-        self.uavs: list[Node] = [scenario.fgw, *scenario.faps]
+        #: the vehicles' nodes, in the topology's vehicle order (the FGW first)
+        self.uavs: list[Node] = list(self.topology.uavs)
         self._limits = flight_limits(scenario)
         self.vehicles: list[Multirotor] = []
         self.fleet: Fleet | None = None
-        self._backhaul_m = np.asarray(scenario.position3_m(scenario.backhaul), dtype=float)
-        names = [n.name for n in self.uavs]
-        self._ends = [(_index(names, s.source), _index(names, s.sink)) for s in scenario.links]
         self.links: list[Link] = []
         self.reset(seed=seed, fgw_start_m=fgw_start_m, airborne=airborne)
 
@@ -158,7 +175,7 @@ class World:
         self.vehicles = []
         for node in self.uavs:
             start = s.position3_m(node)
-            if node is s.fgw and fgw_start_m is not None:
+            if node is self.topology.fgw and fgw_start_m is not None:
                 start = (float(fgw_start_m[0]), float(fgw_start_m[1]), start[2])
             vehicle = Multirotor(
                 name=node.name,
@@ -175,7 +192,10 @@ class World:
                 vehicle.follow([Waypoint(w.t_s, s.point3_m(w.position_m)) for w in node.waypoints])
             self.vehicles.append(vehicle)
         self.fleet = Fleet(self.vehicles)
-        self.links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
+        self.links = [
+            make_link(self.topology, i, int(rng.integers(2**31)))
+            for i in range(len(self.topology.links))
+        ]
 
     @property
     def fgw(self) -> Multirotor:
@@ -189,7 +209,7 @@ class World:
 
     def positions_m(self) -> dict[str, np.ndarray]:
         """Every node's current position, venue ENU metres."""
-        out = {self.scenario.backhaul.name: self._backhaul_m.copy()}
+        out = {self.topology.backhaul.name: self.topology.backhaul_m.copy()}
         for node, vehicle in zip(self.uavs, self.vehicles, strict=True):
             out[node.name] = np.asarray(vehicle.state.position_m, dtype=float).copy()
         return out
@@ -206,32 +226,48 @@ class World:
             raise ValueError(f"duration_s must be positive and finite, got {duration_s!r}")
         traj = self.fleet.advance(duration_s=duration_s, sample_interval_s=SAMPLE_INTERVAL_S)
         path = np.asarray(traj.positions_m, dtype=float)  # (n_samples, n_uavs, 3)
-        reports = []
-        for link, (src, dst) in zip(self.links, self._ends, strict=True):
-            a = self._backhaul_m if src is None else path[:, src, :]
-            b = self._backhaul_m if dst is None else path[:, dst, :]
-            distances = np.linalg.norm(a - b, axis=-1)
-            reports.append(link.advance(distances, SAMPLE_INTERVAL_S))
-        if self.scenario.traffic.mode == "relayed":
-            fap_tput = list(
-                relay_throughput(
-                    reports[0].throughput_mbps,
-                    [r.throughput_mbps for r in reports[1:]],
-                    [link.offered_load_mbps for link in self.links[1:]],
-                ).flow_mbps
-            )
-        else:
-            fap_tput = [r.throughput_mbps for r in reports[1:]]
+        radio = self.run_links(path)
         return WorldStep(
             time_s=self.time_s,
             duration_s=duration_s,
             positions_m=self.positions_m(),
-            links=reports,
-            fap_throughputs_mbps=fap_tput,
+            links=radio.reports,
+            fap_throughputs_mbps=radio.fap_throughputs_mbps,
             path_m=path,
         )
 
+    def fly(self, dt_s: float, frozen: Collection[int] = ()) -> dict[int, Exception]:
+        """Fly every vehicle but the ``frozen`` ones (vehicle indices) ``dt_s`` on: the SITL's
+        tick, between which its autopilots run. A vehicle whose flight model raises or ends at
+        a non-finite position is returned (index -> the exception) so the caller can report and
+        freeze it; the others fly on. The links do not run: sample the path
+        (:meth:`vehicle_positions_m`) and hand it to :meth:`run_links`."""
+        failures: dict[int, Exception] = {}
+        for i, vehicle in enumerate(self.vehicles):
+            if i in frozen:
+                continue
+            try:
+                vehicle.advance(dt_s)
+                p = np.asarray(vehicle.position_m(), dtype=float)
+                if not np.all(np.isfinite(p)):
+                    raise FloatingPointError(f"non-finite position {p}")
+            except Exception as exc:  # one vehicle's failure must not stop the others
+                failures[i] = exc
+        return failures
 
-def _index(names: list[str], name: str) -> int | None:
-    """The vehicle index of a node, ``None`` for the (static) Backhaul."""
-    return names.index(name) if name in names else None
+    def vehicle_positions_m(self) -> np.ndarray:
+        """Every vehicle's position now, shape (vehicles, 3), venue ENU metres: one sample of
+        the flown path :meth:`run_links` takes."""
+        return np.array([v.position_m() for v in self.vehicles], dtype=float)
+
+    def run_links(self, path_m: np.ndarray) -> LinkInterval:
+        """Run every link along a flown path sampled every :data:`SAMPLE_INTERVAL_S`, shape
+        (samples, vehicles, 3): each over the distances its two ends had; and compose every
+        FAP's end-to-end throughput from the links'."""
+        distances = self.topology.distances_along(path_m)
+        reports = [
+            link.advance(d, SAMPLE_INTERVAL_S)
+            for link, d in zip(self.links, distances, strict=True)
+        ]
+        fap = self.topology.fap_throughputs_mbps([r.throughput_mbps for r in reports])
+        return LinkInterval(reports, distances, fap)

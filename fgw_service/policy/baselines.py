@@ -13,6 +13,9 @@ positioning method moves under the same rules and flight limits:
 
 A straight flight on the grid is a staircase: each decision moves along the axis with more cells
 still to go, so the path hugs the straight line to the target.
+
+Owns these rules and the grid move towards a point (:func:`grid_action_towards`); which link
+is which comes from the topology.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 
 from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
+from fgw_service.topology import Topology
 from fgw_service.world import link_snr_db
 
 __all__ = ["BASELINES", "Baseline", "equal_snr_point", "grid_action_towards"]
@@ -81,7 +85,11 @@ def equal_snr_point(
     With Friis at one frequency this is ``d1 / d2 = 10^((P_bh - P_fgw) / 20)``; solved here by
     bisection so that different gains and Friis frequencies per link are honoured too.
     """
-    link_in, link_out = scenario.links[0], scenario.links[1]
+    topo = Topology.from_scenario(scenario)
+    if len(topo.faps) != 1:
+        raise ValueError("equal_snr_point needs a scenario with exactly one FAP")
+    link_in = topo.links[topo.backhaul_link].settings
+    link_out = topo.links[topo.fap_links[0]].settings
     a, b = np.asarray(backhaul_m[:2], float), np.asarray(fap_m[:2], float)
     total = float(np.linalg.norm(b - a))
     if total == 0.0:

@@ -1,4 +1,9 @@
-"""The FGW positioning task as a gymnasium environment, on JSBSim flight and Minstrel-HT links."""
+"""The FGW positioning task as a gymnasium environment, on JSBSim flight and Minstrel-HT links.
+
+Owns the MDP's bookkeeping (spaces, starts, steps, truncation, ``info``); the simulation is the
+world's, the observation the builder's, the reward
+:class:`~fgw_service.policy.rewards.BalanceReward`'s, and which node is where the topology's.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,8 @@ from gymnasium import spaces
 from fgw_service.config import Scenario, load_scenario
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import HIGH, LOW, ObservationBuilder
-from fgw_service.policy.rewards import balance_reward, reward_values
+from fgw_service.policy.rewards import BalanceReward
+from fgw_service.topology import Topology
 from fgw_service.world import World, WorldStep
 
 __all__ = ["PositioningEnv", "ENV_ID"]
@@ -87,6 +93,8 @@ class PositioningEnv(gym.Env):
         self.random_start = s.episode.random_start if random_start is None else bool(random_start)
         self.shim = ActionShim.for_scenario(s)
         self.builder = ObservationBuilder.for_scenario(s)
+        self.topology = Topology.from_scenario(s)
+        self.reward = BalanceReward(s, self.topology)
         self.action_space = spaces.Discrete(len(Action))
         self.observation_space = spaces.Box(LOW, HIGH, (self.builder.size,), dtype=np.float32)
         self.max_steps = max(1, math.ceil(s.episode.length_s / s.episode.decision_interval_s))
@@ -119,7 +127,7 @@ class PositioningEnv(gym.Env):
         fgw_xy = np.asarray(self.world.fgw.state.position_m[:2], dtype=float)
         self._fgw_xy = fgw_xy.copy()
         self.shim.reset(fgw_xy)
-        obs, raw = self._observe(self.world.positions_m(), [0.0] * len(s.links))
+        obs, raw = self._observe(self.world.positions_m(), [0.0] * len(self.topology.links))
         return obs, {"raw": raw.as_dict(), "setpoint_m": list(self.shim.setpoint_m)}
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -157,22 +165,7 @@ class PositioningEnv(gym.Env):
     # --- helpers ------------------------------------------------------------------------------
     def _observe(self, pos: dict[str, np.ndarray], link_mbps: list[float]):
         """The observation from every node's position and each link's throughput."""
-        s = self.scenario
-        tput = link_mbps if s.observation.include_throughput else None
-        return self.builder.build(
-            pos[s.fgw.name][:2],
-            pos[s.backhaul.name][:2],
-            [pos[f.name][:2] for f in s.faps],
-            tput,
-            self.shim.setpoint_m,
-        )
+        return self.builder.from_positions(pos, link_mbps, self.shim.setpoint_m)
 
     def _reward(self, result: WorldStep) -> float:
-        r = self.scenario.reward
-        values = reward_values(
-            self.scenario,
-            result.receiver_snrs_db,
-            result.link_throughputs_mbps,
-            result.fap_throughputs_mbps,
-        )
-        return float(balance_reward(values, r.imbalance_weight))
+        return self.reward(result.receiver_snrs_db, result.link_throughputs_mbps)

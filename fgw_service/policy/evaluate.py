@@ -10,6 +10,10 @@ Two references: the (fresh) oracle, every link settled from scratch at the best 
 bound and the headline; and the flown oracle
 (:func:`~fgw_service.policy.oracle.flown_oracle`), the best cell a straight flight from the
 start can reach with the links' memory, what any go-to-a-cell positioning can achieve.
+
+Owns the evaluation's protocol (methods, seeds, the summary and its references) and its figures;
+one episode is :mod:`fgw_service.policy.episode`'s (re-exported here: ``run_episode``, the
+controllers, ``LAST_S``).
 """
 
 from __future__ import annotations
@@ -25,24 +29,33 @@ import numpy as np
 
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
-from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
-from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.episode import (
+    LAST_S,
+    Controller,
+    baseline_controller,
+    policy_controller,
+    run_episode,
+)
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
-from fgw_service.policy.rewards import balanced_throughputs
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
 
-__all__ = ["run_episode", "evaluate", "scenario_baselines", "LAST_S", "TO_ORACLE_FRACTION"]
+__all__ = [
+    "LAST_S",
+    "TO_ORACLE_FRACTION",
+    "Controller",
+    "baseline_controller",
+    "evaluate",
+    "policy_controller",
+    "run_episode",
+    "scenario_baselines",
+]
 
-#: the headline window: mean throughput over the last 20 s of an episode
-LAST_S = 20.0
 #: "seconds until 90 % of the oracle's throughput"
 TO_ORACLE_FRACTION = 0.9
 #: ... measured on a rolling mean of this many decisions, so one lucky second does not count
 ROLLING = 3
-
-Controller = Callable[[np.ndarray, dict[str, Any]], int]
 
 
 def scenario_baselines(scenario: Scenario) -> list[str]:
@@ -53,85 +66,6 @@ def scenario_baselines(scenario: Scenario) -> list[str]:
     if scenario.faps[0].waypoints:
         return ["midpoint"]
     return ["equal_snr"]
-
-
-def policy_controller(model) -> Controller:
-    """A controller that asks a trained SB3 model for its greedy action."""
-
-    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
-        action, _ = model.predict(obs, deterministic=True)
-        return int(action)
-
-    return act
-
-
-def baseline_controller(baseline: Baseline) -> Controller:
-    """A controller that flies a geometric baseline."""
-
-    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
-        positions = {k: np.asarray(v) for k, v in info["positions_m"].items()}
-        return int(baseline.act(tuple(info["setpoint_m"]), positions))
-
-    return act
-
-
-def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[str, Any]:
-    """Fly one evaluation episode (fixed start) and record it second by second."""
-    env = PositioningEnv(scenario, random_start=False)
-    obs, info = env.reset(seed=seed)
-    assert env.world is not None
-    info = {**info, "positions_m": {k: v.tolist() for k, v in env.world.positions_m().items()}}
-    s = scenario
-    times, fgw_path, setpoints, actions, per_node = [], [], [], [], []
-    link_tput, snrs, rewards = [], [], []
-    flown = 0.0
-    done = False
-    while not done:
-        action = controller(obs, info)
-        obs, reward, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-        flown += info["fgw_flown_m"]
-        times.append(info["time_s"])
-        fgw_path.append(info["positions_m"][s.fgw.name][:2])
-        setpoints.append(info["setpoint_m"])
-        actions.append(Action(int(action)).name)
-        node_t = balanced_throughputs(
-            s, info["link_throughputs_mbps"], info["fap_throughputs_mbps"]
-        )
-        per_node.append(node_t)
-        link_tput.append(info["link_throughputs_mbps"])
-        snrs.append(info["receiver_snrs_db"])
-        rewards.append(info["paper_reward"])
-    env.close()
-    nodes = list(per_node[0])
-    series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
-    decision_s = s.episode.decision_interval_s
-    last = max(1, int(round(LAST_S / decision_s)))
-    last_mean = {n: float(np.mean(series[n][-last:])) for n in nodes}
-    final = info["positions_m"]
-    fgw_final = np.asarray(final[s.fgw.name][:2])
-    distances = {
-        name: float(np.linalg.norm(fgw_final - np.asarray(p[:2])))
-        for name, p in final.items()
-        if name != s.fgw.name
-    }
-    return {
-        "seed": seed,
-        "final_position_m": [float(v) for v in fgw_final],
-        "final_distances_m": distances,
-        "time_s": times,
-        "throughput_mbps": series,
-        "last20s_throughput_mbps": last_mean,
-        "last20s_min_throughput_mbps": min(last_mean.values()),
-        "min_throughput_mbps": [min(p.values()) for p in per_node],
-        "distance_flown_m": round(flown, 2),
-        "fgw_path_m": [[round(float(v), 2) for v in p] for p in fgw_path],
-        "setpoints_m": setpoints,
-        "actions": actions,
-        "link_throughputs_mbps": link_tput,
-        "receiver_snrs_db": snrs,
-        "rewards": rewards,
-    }
 
 
 def seconds_to_fraction(

@@ -1,5 +1,8 @@
 """The observation builder, shared by the gymnasium env and the daemon.
 
+Owns the observation vector: its layout, normalisation and bounds. Which node is the FGW, the
+Backhaul and each FAP is the topology's (:meth:`ObservationBuilder.from_positions`).
+
 As in the paper, the policy sees the FGW's coordinates, its distance to every peer (the Backhaul,
 then each FAP in the scenario's order) and, in the asymmetric and moving-FAP scenarios, the
 throughput each link delivered over the last decision interval (bytes received in it). The vector
@@ -25,13 +28,14 @@ observation space is bounded at [-1, 2] to cover the venue margin.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from fgw_service.config import Scenario
 from fgw_service.policy.geometry import as_xy
+from fgw_service.topology import Topology
 
 __all__ = ["ObservationBuilder", "RawObservation"]
 
@@ -69,6 +73,8 @@ class ObservationBuilder:
         throughput_scale_mbps: divides throughputs (the offered load, 70 Mbit/s in the paper).
         setpoint_lead_m: when given, the setpoint's offset from the FGW divided by this is part
             of the observation (the action shim's ``max_lead_m``).
+        topology: the scenario's topology, which :meth:`from_positions` reads the nodes'
+            positions by (:meth:`for_scenario` sets it).
     """
 
     def __init__(
@@ -79,6 +85,7 @@ class ObservationBuilder:
         include_throughput: bool,
         throughput_scale_mbps: float = 70.0,
         setpoint_lead_m: float | None = None,
+        topology: Topology | None = None,
     ) -> None:
         if not (width_m > 0 and height_m > 0):
             raise ValueError(f"width_m and height_m must be positive, got {width_m}, {height_m}")
@@ -97,11 +104,15 @@ class ObservationBuilder:
             raise ValueError(f"setpoint_lead_m must be positive or None, got {setpoint_lead_m}")
         self.setpoint_lead_m = setpoint_lead_m
         self.diag_m = math.hypot(width_m, height_m)
+        if topology is not None and len(topology.faps) != n_faps:
+            raise ValueError(f"topology has {len(topology.faps)} FAPs, n_faps is {n_faps}")
+        self.topology = topology
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> ObservationBuilder:
         """The builder a scenario's policy was trained with (the env and the daemon use this)."""
         s = scenario
+        topology = Topology.from_scenario(s)
         lead = (
             (s.episode.max_lead_m or 2 * s.episode.step_m)
             if s.observation.include_setpoint
@@ -110,10 +121,11 @@ class ObservationBuilder:
         return cls(
             s.venue.width_m,
             s.venue.height_m,
-            n_faps=len(s.faps),
+            n_faps=len(topology.faps),
             include_throughput=s.observation.include_throughput,
             throughput_scale_mbps=s.observation.throughput_scale_mbps,
             setpoint_lead_m=lead,
+            topology=topology,
         )
 
     @property
@@ -187,3 +199,22 @@ class ObservationBuilder:
         """Both views at once: the normalised vector and the raw quantities."""
         raw = self.raw(fgw_xy_m, backhaul_xy_m, fap_xy_m, throughputs_mbps, setpoint_m)
         return self.vector(raw), raw
+
+    def from_positions(
+        self,
+        positions_m: Mapping[str, Sequence[float]],
+        throughputs_mbps: Sequence[float] | None = None,
+        setpoint_m: Sequence[float] | None = None,
+    ) -> tuple[np.ndarray, RawObservation]:
+        """:meth:`build` from every node's position by name (x, y first), the nodes read by
+        the topology; ``throughputs_mbps`` (per link) is used only when observed."""
+        if self.topology is None:
+            raise ValueError("from_positions needs the topology: build with for_scenario()")
+        topo = self.topology
+        return self.build(
+            positions_m[topo.fgw.name][:2],
+            positions_m[topo.backhaul.name][:2],
+            [positions_m[f.name][:2] for f in topo.faps],
+            throughputs_mbps if self.include_throughput else None,
+            setpoint_m,
+        )

@@ -29,8 +29,10 @@ import numpy as np
 
 from fgw_service.config import Scenario
 from fgw_service.policy.baselines import grid_action_towards
-from fgw_service.policy.rewards import balance_reward, balanced_nodes
-from fgw_service.radio import relay_throughput, sweep
+from fgw_service.policy.episode import LAST_S, run_episode
+from fgw_service.policy.rewards import balance_reward
+from fgw_service.radio import sweep
+from fgw_service.topology import Topology
 from fgw_service.world import (
     SAMPLE_INTERVAL_S,
     World,
@@ -38,7 +40,6 @@ from fgw_service.world import (
     link_params,
     link_snr_db,
     make_link,
-    offered_load_mbps,
 )
 
 __all__ = [
@@ -61,9 +62,13 @@ MEASURE_S = 5
 PLATEAU = 0.01
 
 
-def settled_curve(scenario: Scenario, link_index: int, max_distance_m: float, seed: int = 0):
-    """Distances (every ``CURVE_STEP_M``) and the link's settled throughput at each, Mbit/s."""
-    settings = scenario.links[link_index]
+def settled_curve(
+    scenario: Scenario | Topology, link_index: int, max_distance_m: float, seed: int = 0
+):
+    """Distances (every ``CURVE_STEP_M``) and the link's settled throughput at each, Mbit/s,
+    under the load the topology offers it."""
+    link = Topology.of(scenario).links[link_index]
+    settings = link.settings
     d_grid = sweep.distances(CURVE_STEP_M, max_distance_m + CURVE_STEP_M, CURVE_STEP_M)
     points = sweep.curve(
         link_params(settings),
@@ -73,7 +78,7 @@ def settled_curve(scenario: Scenario, link_index: int, max_distance_m: float, se
         rate_manager=settings.rate_manager,
         error_model=settings.error_model,
         seed=seed,
-        offered_load_mbps=offered_load_mbps(scenario, link_index),
+        offered_load_mbps=link.offered_load_mbps,
         packet_bytes=settings.packet_bytes,
     )
     return (
@@ -119,34 +124,26 @@ def _grid(scenario: Scenario, step_m: float) -> np.ndarray:
 
 def _settled_curves(scenario: Scenario, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """Every link's settled curve, out to the venue's diagonal."""
+    topo = Topology.from_scenario(scenario)
     diag = float(np.hypot(scenario.venue.width_m, scenario.venue.height_m))
-    return [
-        settled_curve(scenario, i, diag, seed=seed + 1000 * i) for i in range(len(scenario.links))
-    ]
+    return [settled_curve(topo, i, diag, seed=seed + 1000 * i) for i in range(len(topo.links))]
 
 
 def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
     """Each cell's settled (fresh-link) throughput per balanced node, shape (cells, nodes),
-    and the SNR at every link's receiver, shape (cells, links), FAPs at their final positions;
-    ``curves`` from :func:`_settled_curves`."""
+    and the SNR at every link's receiver, shape (cells, links), the FGW at each cell and every
+    other node at its final position (x, y); ``curves`` from :func:`_settled_curves`."""
     s = scenario
-    final = {s.backhaul.name: np.asarray(s.position3_m(s.backhaul)[:2])}
-    for fap in s.faps:
-        final[fap.name] = np.asarray(s.final_position3_m(fap)[:2])
+    topo = Topology.from_scenario(s)
+    where = {n.name: np.asarray(s.final_position3_m(n)[:2]) for n in topo.fgw_peers}
+    where[topo.fgw.name] = cells
     link_mbps, link_snr = [], []
-    for i, link in enumerate(s.links):
-        dist = np.linalg.norm(cells - final[s.fgw_peer(link).name], axis=1)
-        d_grid, t_grid = curves[i]
+    for link, dist in zip(topo.links, topo.distances_m(where), strict=True):
+        d_grid, t_grid = curves[link.index]
         link_mbps.append(np.interp(dist, d_grid, t_grid))
-        link_snr.append(link_snr_db(link, np.maximum(dist, 1.0)))
+        link_snr.append(link_snr_db(link.settings, np.maximum(dist, 1.0)))
     link_mbps = np.stack(link_mbps, axis=1)  # (cells, links)
-    if s.traffic.mode == "relayed":
-        offered = [link.offered_load_mbps for link in s.links[1:]]
-        balanced = np.array(
-            [relay_throughput(row[0], row[1:], offered).flow_mbps for row in link_mbps]
-        )
-    else:
-        balanced = link_mbps
+    balanced = np.array([topo.flow_throughputs_mbps(row) for row in link_mbps])
     return balanced, np.stack(link_snr, axis=1)
 
 
@@ -155,7 +152,7 @@ def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
     s = scenario
     cells = _grid(s, s.episode.step_m)
     balanced, snrs = _settled_cells(s, cells, _settled_curves(s, seed))
-    nodes = balanced_nodes(s)
+    nodes = Topology.from_scenario(s).balanced_nodes
     mins = balanced.min(axis=1)
     values = snrs if s.reward.kind == "snr_balance" else balanced
     w = s.reward.imbalance_weight
@@ -239,9 +236,10 @@ def fap_paths(scenario: Scenario, seed: int = 0) -> np.ndarray:
     (samples, FAPs, 3). The FAPs' flight does not depend on where the FGW goes."""
     n, per_decision = _episode_samples(scenario)
     world = World(scenario, seed=seed)
-    world.set_fgw_target(tuple(scenario.fgw.position_m[:2]))
+    world.set_fgw_target(tuple(world.topology.fgw.position_m[:2]))
+    faps = world.topology.fap_vehicles
     chunks = [
-        world.advance(scenario.episode.decision_interval_s).path_m[:, 1:, :]
+        world.advance(scenario.episode.decision_interval_s).path_m[:, faps, :]
         for _ in range(n // per_decision)
     ]
     return np.concatenate(chunks, axis=0)
@@ -303,39 +301,30 @@ def screen_cell(
     throughput over the episode's last ``last_s``. Returns the mean over ``seeds`` of the
     minimum over the nodes, and the per-seed minima."""
     s = scenario
+    topo = Topology.from_scenario(s)
     n, per_decision = _episode_samples(s)
     if faps_m.shape[0] < n:
         raise ValueError(f"faps_m must hold {n} samples, got {faps_m.shape[0]}")
     limits = flight_limits(s)
-    fgw = straight_path(
-        s.fgw.position_m,
+    where = {topo.backhaul.name: topo.backhaul_m}
+    where[topo.fgw.name] = straight_path(
+        topo.fgw.position_m,
         cell_m,
         n,
         limits.max_speed_mps,
         limits.max_accel_mps2,
         s.venue.altitude_m,
     )
-    backhaul = np.asarray(s.position3_m(s.backhaul), dtype=float)
-    names = [f.name for f in s.faps]
-    dists = []
-    for link in s.links:
-        ends = []
-        for name in (link.source, link.sink):
-            if name == s.fgw.name:
-                ends.append(fgw)
-            elif name == s.backhaul.name:
-                ends.append(backhaul)
-            else:
-                ends.append(faps_m[:n, names.index(name), :])
-        dists.append(np.linalg.norm(ends[0] - ends[1], axis=-1))
+    for k, fap in enumerate(topo.faps):
+        where[fap.name] = faps_m[:n, k, :]
+    dists = topo.distances_m(where)
     last = max(1, round(last_s / s.episode.decision_interval_s))
     head = n - last * per_decision
-    offered = [link.offered_load_mbps for link in s.links[1:]]
     per_seed = []
     for seed in seeds:
         per_second = []  # (last, links)
         for i, d in enumerate(dists):
-            link = make_link(s, i, _SCREEN_SEED_BASE + 1000 * int(seed) + i)
+            link = make_link(topo, i, _SCREEN_SEED_BASE + 1000 * int(seed) + i)
             if head > 0:
                 link.advance(d[:head], SAMPLE_INTERVAL_S)
             per_second.append(
@@ -345,12 +334,7 @@ def screen_cell(
                 ]
             )
         links = np.asarray(per_second).T
-        if s.traffic.mode == "relayed":
-            nodes = np.array(
-                [relay_throughput(row[0], row[1:], offered).flow_mbps for row in links]
-            )
-        else:
-            nodes = links
+        nodes = np.array([topo.flow_throughputs_mbps(row) for row in links])
         per_seed.append(float(nodes.mean(axis=0).min()))
     return float(np.mean(per_seed)), np.asarray(per_seed)
 
@@ -394,12 +378,10 @@ def flown_oracle(
        are screened too.
     3. *Verify*: the best ``verify`` screened cells, and the fresh oracle's cell
        (``fresh_cell_m``, default: :func:`oracle`'s), are flown in the env
-       (:func:`fgw_service.policy.evaluate.run_episode` with :func:`straight_controller`) under
+       (:func:`fgw_service.policy.episode.run_episode` with :func:`straight_controller`) under
        ``seeds``; the flown oracle is the verified cell with the best mean last-20 s minimum
        throughput.
     """
-    from fgw_service.policy.evaluate import LAST_S, run_episode  # evaluate imports this module
-
     s = scenario
     say = progress or (lambda _msg: None)
     seeds = [int(v) for v in seeds]
@@ -458,7 +440,7 @@ def flown_oracle(
     if fresh_cell not in candidates:
         candidates.append(fresh_cell)
     verified, results = [], []
-    nodes = balanced_nodes(s)
+    nodes = Topology.from_scenario(s).balanced_nodes
     for k, cell in enumerate(candidates):
         say(f"flown oracle: verifying cell {k + 1}/{len(candidates)} {list(cell)}")
         runs = [run_episode(s, straight_controller(s, cell), seed) for seed in seeds]

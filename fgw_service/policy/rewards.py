@@ -9,10 +9,11 @@ Both of the paper's rewards have one shape, ``a + b - w |a - b|`` with ``w = 2``
 For more than two values this module uses ``sum - w (max - min)``, which is the paper's form
 when there are two.
 
-**Balanced nodes**, whose throughput the objective balances and the evaluation reports: with
-``traffic.mode: per_link`` the receiver of every link (the FGW, then each FAP), each link being
-its own flow; with ``relayed`` every FAP, by its end-to-end flow. ``throughput_balance`` balances
-their throughputs; ``snr_balance`` balances the SNR at every link's receiver.
+Owns the reward's shape (:func:`balance_reward`) and :class:`BalanceReward`, the scenario's reward
+over one interval, shared by the env and the daemon. What it balances comes from the topology:
+``snr_balance`` balances the SNR at every link's receiver; ``throughput_balance`` balances the
+throughput of every balanced node (:attr:`fgw_service.topology.Topology.balanced_nodes`: each
+link's receiver with ``traffic.mode: per_link``, each FAP's end-to-end flow with ``relayed``).
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ import math
 from collections.abc import Sequence
 
 from fgw_service.config import Scenario
+from fgw_service.topology import Topology
 
-__all__ = ["balance_reward", "balanced_nodes", "balanced_throughputs", "reward_values"]
+__all__ = ["BalanceReward", "balance_reward"]
 
 
 def balance_reward(values: Sequence[float], imbalance_weight: float = 2.0) -> float:
@@ -41,28 +43,30 @@ def balance_reward(values: Sequence[float], imbalance_weight: float = 2.0) -> fl
     return sum(vals) - imbalance_weight * (max(vals) - min(vals))
 
 
-def balanced_nodes(scenario: Scenario) -> list[str]:
-    """The nodes whose throughput the objective balances, in order (see the module docstring)."""
-    if scenario.traffic.mode == "relayed":
-        return [f.name for f in scenario.faps]
-    return [link.sink for link in scenario.links]
+class BalanceReward:
+    """The scenario's reward over one interval: ``reward.kind`` over the topology's quantities,
+    ``reward.imbalance_weight`` as the weight (the paper's reward, before ``reward.scale``).
 
+    Args:
+        scenario: the validated scenario.
+        topology: its topology (built from the scenario when not given).
+    """
 
-def balanced_throughputs(
-    scenario: Scenario, link_mbps: Sequence[float], fap_mbps: Sequence[float]
-) -> dict[str, float]:
-    """Each balanced node's throughput, from the links' and the FAP flows' throughputs."""
-    values = fap_mbps if scenario.traffic.mode == "relayed" else link_mbps
-    return dict(zip(balanced_nodes(scenario), (float(v) for v in values), strict=True))
+    def __init__(self, scenario: Scenario, topology: Topology | None = None) -> None:
+        self.kind = scenario.reward.kind
+        self.imbalance_weight = scenario.reward.imbalance_weight
+        self.topology = topology if topology is not None else Topology.from_scenario(scenario)
 
+    def values(
+        self, receiver_snrs_db: Sequence[float], link_mbps: Sequence[float]
+    ) -> list[float]:
+        """The quantities balanced: every link receiver's SNR (dB) or every balanced node's
+        throughput (Mbit/s), from each link's SNR and throughput over the interval."""
+        if self.kind == "snr_balance":
+            return [float(v) for v in receiver_snrs_db]
+        return self.topology.flow_throughputs_mbps(link_mbps)
 
-def reward_values(
-    scenario: Scenario,
-    receiver_snrs_db: Sequence[float],
-    link_mbps: Sequence[float],
-    fap_mbps: Sequence[float],
-) -> list[float]:
-    """The quantities the scenario's reward balances: SNRs (dB) or throughputs (Mbit/s)."""
-    if scenario.reward.kind == "snr_balance":
-        return [float(v) for v in receiver_snrs_db]
-    return list(balanced_throughputs(scenario, link_mbps, fap_mbps).values())
+    def __call__(self, receiver_snrs_db: Sequence[float], link_mbps: Sequence[float]) -> float:
+        """The reward for one interval."""
+        values = self.values(receiver_snrs_db, link_mbps)
+        return float(balance_reward(values, self.imbalance_weight))

@@ -5,6 +5,9 @@ paper: from (25, 25) to (975, 975), 25 m on x and y every second) while each lin
 saturated flow; the links keep their state (Minstrel-HT's memory) from one position to the next,
 so the figures show the lag the paper's Figs. 3-4 show: throughput per node and SNR per node
 along the way.
+
+Owns the sweep's protocol, table and figures; the links, their peers and receivers are the
+topology's, the path's sampling the world's.
 """
 
 from __future__ import annotations
@@ -20,11 +23,10 @@ import numpy as np
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
 from fgw_service.report import plot_series
-from fgw_service.world import make_link
+from fgw_service.topology import Topology
+from fgw_service.world import SAMPLE_INTERVAL_S, make_link
 
 __all__ = ["run_sweep"]
-
-SAMPLE_S = 0.1
 
 
 def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[str, Any]:
@@ -36,22 +38,21 @@ def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[st
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    links = [make_link(s, i, int(rng.integers(2**31))) for i in range(len(s.links))]
-    peers = []
-    for link in s.links:
-        peers.append(np.asarray(s.position3_m(s.fgw_peer(link)), dtype=float))
+    topo = Topology.from_scenario(s)
+    links = [make_link(topo, i, int(rng.integers(2**31))) for i in range(len(topo.links))]
+    where = {n.name: np.asarray(s.position3_m(n), dtype=float) for n in topo.fgw_peers}
     z = s.venue.altitude_m
     start = np.array([sw.start_m[0], sw.start_m[1], z], dtype=float)
     step = np.array([sw.step_m[0], sw.step_m[1], 0.0], dtype=float)
-    n_samples = max(1, int(round(sw.dwell_s / SAMPLE_S)))
-    receivers = [link.sink for link in s.links]
+    n_samples = max(1, int(round(sw.dwell_s / SAMPLE_INTERVAL_S)))
+    receivers = topo.receivers
     rows = []
     for k in range(sw.steps):
-        fgw = start + k * step
+        fgw = where[topo.fgw.name] = start + k * step
         row: dict[str, Any] = {"t_s": round((k + 1) * sw.dwell_s, 6), "x_m": fgw[0], "y_m": fgw[1]}
-        for link, peer, rx in zip(links, peers, receivers, strict=True):
-            d = float(np.linalg.norm(fgw - peer))
-            rep = link.advance(np.full(n_samples, d), SAMPLE_S)
+        for link, d, rx in zip(links, topo.distances_m(where), receivers, strict=True):
+            d = float(d)
+            rep = link.advance(np.full(n_samples, d), SAMPLE_INTERVAL_S)
             row[f"{rx}_distance_m"] = round(d, 3)
             row[f"{rx}_throughput_mbps"] = round(rep.throughput_mbps, 4)
             row[f"{rx}_snr_db"] = round(rep.mean_snr_db, 3)

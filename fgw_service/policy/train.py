@@ -221,7 +221,7 @@ def train(
 def validate(scenario: Scenario, model, settings) -> dict[str, Any]:
     """Fly ``model``'s greedy policy from the fixed start on the validation seeds: the mean,
     and each episode's, last-20 s minimum throughput over the balanced nodes (Mbit/s)."""
-    from fgw_service.policy.evaluate import policy_controller, run_episode
+    from fgw_service.policy.episode import policy_controller, run_episode
 
     seeds = range(settings.first_seed, settings.first_seed + settings.episodes)
     values = [

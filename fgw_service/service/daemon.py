@@ -25,6 +25,9 @@ One thread, one loop. Every pass reads whatever every vehicle sent (non-blocking
     once every vehicle is back.
 
 SIGINT/SIGTERM (:meth:`Service.request_stop`): hold, record, exit cleanly.
+
+Owns the connection and flight phases, the decision cadence and the record; the observation,
+action shim and reward are the env's, and the vehicles, links and flows the topology's.
 """
 
 from __future__ import annotations
@@ -42,17 +45,12 @@ from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import ObservationBuilder
-from fgw_service.policy.rewards import (
-    balance_reward,
-    balanced_nodes,
-    balanced_throughputs,
-    reward_values,
-)
-from fgw_service.radio import relay_throughput
+from fgw_service.policy.rewards import BalanceReward
 from fgw_service.service.mavlink import GUIDED, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
 from fgw_service.service.record import FlightRecord
 from fgw_service.service.safety import Geofence, check_setpoint
+from fgw_service.topology import Topology
 
 __all__ = ["Phase", "Service", "Policy"]
 
@@ -126,13 +124,15 @@ class Service:
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         s = scenario
-        if len(links) != 1 + len(s.faps):
-            raise ValueError(f"links: need {1 + len(s.faps)} vehicle links, got {len(links)}")
+        self.topology = Topology.from_scenario(s)
+        uavs = self.topology.uavs
+        if len(links) != len(uavs):
+            raise ValueError(f"links: need {len(uavs)} vehicle links, got {len(links)}")
         self.scenario = s
         self.cfg = s.service
         self.policy = policy
         self.links = list(links)
-        self.names = [s.fgw.name, *[f.name for f in s.faps]]
+        self.names = [n.name for n in uavs]
         self.record = record
         self.view = view
         self._clock = clock
@@ -140,6 +140,7 @@ class Service:
         self.geo = GeoFrame.from_home(s.venue.home)
         self.builder = ObservationBuilder.for_scenario(s)
         self.shim = ActionShim.for_scenario(s)
+        self.reward = BalanceReward(s, self.topology)
         self.fence = Geofence.for_scenario(s)
         space = getattr(policy, "observation_space", None)
         shape = getattr(space, "shape", None)
@@ -160,14 +161,14 @@ class Service:
             kind, s, lambda: [link.state for link in self.links], clock=clock
         )
         self.interval_s = s.episode.decision_interval_s
-        self.backhaul_m = np.asarray(s.position3_m(s.backhaul), dtype=float)
+        self.backhaul_m = self.topology.backhaul_m
         self.phase = Phase.CONNECTING
         self._live = [_Liveness() for _ in self.links]
         self._stop_reason: str | None = None
         self._next_decision_s: float | None = None
         self._due_since: float | None = None
         self._last_command_at: dict[str, float] = {}
-        self._last_tput: list[float] = [0.0] * len(s.links)
+        self._last_tput: list[float] = [0.0] * len(self.topology.links)
         self._phase_before_hold: Phase | None = None
         self._hold_sent = False
         self.decisions = 0
@@ -218,8 +219,8 @@ class Service:
             service=self.scenario.service.model_dump(mode="json"),
             venue=[self.scenario.venue.width_m, self.scenario.venue.height_m],
             backhaul_m=self.backhaul_m.tolist(),
-            links=[[link.source, link.sink] for link in self.scenario.links],
-            balanced_nodes=balanced_nodes(self.scenario),
+            links=[[link.source, link.sink] for link in self.topology.links],
+            balanced_nodes=self.topology.balanced_nodes,
         )
         for link in self.links:
             self._open(link)
@@ -415,7 +416,7 @@ class Service:
             self.metrics.observe(fgw.time_boot_s, positions)
 
     def _positions(self) -> dict[str, np.ndarray] | None:
-        out = {self.scenario.backhaul.name: self.backhaul_m}
+        out = {self.topology.backhaul.name: self.backhaul_m}
         for name, link in zip(self.names, self.links, strict=True):
             if link.state.position_m is None:
                 return None
@@ -586,19 +587,12 @@ class Service:
         return True
 
     def _decide(self, t_s: float, stale: bool) -> None:
-        s = self.scenario
         positions = self._positions()
         assert positions is not None  # every vehicle is alive in FLYING
         metrics = self.metrics.measure(t_s, self.interval_s)
         tput, snr = self._throughputs(metrics)
-        fgw = positions[s.fgw.name]
-        obs, raw = self.builder.build(
-            fgw[:2],
-            self.backhaul_m[:2],
-            [positions[f.name][:2] for f in s.faps],
-            tput if s.observation.include_throughput else None,
-            self.shim.setpoint_m,
-        )
+        fgw = positions[self.topology.fgw.name]
+        obs, raw = self.builder.from_positions(positions, tput, self.shim.setpoint_m)
         t0 = time.perf_counter()
         action, _ = self.policy.predict(obs, deterministic=True)
         inference_ms = (time.perf_counter() - t0) * 1e3
@@ -612,9 +606,9 @@ class Service:
             self.links[0].send_position_target(setpoint, state.time_boot_s or t_s)
         else:
             self._refused(setpoint, verdict.reason)
-        fap_tput = self._fap_throughputs(tput)
-        balanced = balanced_throughputs(s, tput, fap_tput)
-        reward = self._reward(snr, tput, fap_tput)
+        fap_tput = self.topology.fap_throughputs_mbps(tput)
+        balanced = self.topology.balanced_throughputs(tput)
+        reward = self._reward(snr, tput)
         self.decisions += 1
         line = self.record.write(
             "decision",
@@ -657,23 +651,12 @@ class Service:
         snr = [m.snr_db for m in metrics]
         return tput, snr
 
-    def _fap_throughputs(self, tput: list[float]) -> list[float]:
-        s = self.scenario
-        if s.traffic.mode == "relayed":
-            offered = [link.offered_load_mbps for link in s.links[1:]]
-            return [float(v) for v in relay_throughput(tput[0], tput[1:], offered).flow_mbps]
-        return list(tput[1:])
-
-    def _reward(
-        self, snr: list[float | None], tput: list[float], fap_tput: list[float]
-    ) -> float | None:
-        """The env's reward (:func:`fgw_service.policy.rewards.reward_values`), or None when a
+    def _reward(self, snr: list[float | None], tput: list[float]) -> float | None:
+        """The env's reward (:class:`fgw_service.policy.rewards.BalanceReward`), or None when a
         quantity it needs is missing (no SNR from the source)."""
-        s = self.scenario
-        if s.reward.kind == "snr_balance" and any(v is None for v in snr):
+        if self.reward.kind == "snr_balance" and any(v is None for v in snr):
             return None
-        values = reward_values(s, [0.0 if v is None else v for v in snr], tput, fap_tput)
-        return float(balance_reward(values, s.reward.imbalance_weight))
+        return self.reward([0.0 if v is None else v for v in snr], tput)
 
     # --- the end --------------------------------------------------------------------------------
     def _shutdown(self, reason: str) -> None:

@@ -1,9 +1,10 @@
 """Link-metrics sources: where the daemon reads each link's throughput and SNR.
 
 Every source answers :meth:`MetricsSource.measure` once per decision with a :class:`LinkMetrics`
-per scenario link (Backhaul -> FGW, then FGW -> each FAP), the throughput over the last decision
+per scenario link (in the scenario's link order), the throughput over the last decision
 interval and the mean SNR at the link's receiver, exactly what the env's observation and reward
-use.
+use. Owns where each source reads them; which vehicle receives each link and how long a link is
+are the topology's.
 
 * ``sitl``: the SITL's radio emulation, published once per simulated second by each receiving
   vehicle as NAMED_VALUE_FLOAT ``RX_MBPS`` and ``RX_SNR`` (``sitl/server.py``, ``radio_names``).
@@ -28,6 +29,7 @@ import numpy as np
 
 from fgw_service.config import Scenario
 from fgw_service.service.mavlink import VehicleState
+from fgw_service.topology import Topology
 from fgw_service.world import SAMPLE_INTERVAL_S, make_link
 
 __all__ = [
@@ -82,12 +84,11 @@ class SitlMetrics:
     name = "sitl"
 
     def __init__(self, scenario: Scenario, states: Callable[[], Sequence[VehicleState]]) -> None:
-        uavs = [scenario.fgw.name, *[f.name for f in scenario.faps]]
         self._receiver = []
-        for i, link in enumerate(scenario.links):
-            if link.sink not in uavs:
-                raise ValueError(f"links[{i}]: sink {link.sink!r} is not a vehicle")
-            self._receiver.append(uavs.index(link.sink))
+        for link in Topology.from_scenario(scenario).links:
+            if link.sink_vehicle is None:
+                raise ValueError(f"links[{link.index}]: sink {link.sink!r} is not a vehicle")
+            self._receiver.append(link.sink_vehicle)
         self._states = states
 
     def observe(self, time_s: float, positions_m: dict[str, np.ndarray]) -> None:
@@ -128,10 +129,11 @@ class ModelMetrics:
     def __init__(self, scenario: Scenario, seed: int = 0) -> None:
         rng = np.random.default_rng(seed)
         self.scenario = scenario
+        self.topology = Topology.from_scenario(scenario)
         self.links = [
-            make_link(scenario, i, int(rng.integers(2**31))) for i in range(len(scenario.links))
+            make_link(self.topology, i, int(rng.integers(2**31)))
+            for i in range(len(self.topology.links))
         ]
-        self._ends = [(link.source, link.sink) for link in scenario.links]
         self._times: list[float] = []
         self._samples: list[dict[str, np.ndarray]] = []
         self._last_end_s: float | None = None
@@ -158,9 +160,10 @@ class ModelMetrics:
         n = max(1, int(round(interval_s / SAMPLE_INTERVAL_S)))
         grid = start + SAMPLE_INTERVAL_S * (np.arange(n) + 1)
         times = np.asarray(self._times)
+        names = self._samples[0].keys()
+        path = {n: np.stack([s[n] for s in self._samples]) for n in names}
         out = []
-        for link, (a, b) in zip(self.links, self._ends, strict=True):
-            d = np.array([np.linalg.norm(s[a] - s[b]) for s in self._samples], dtype=float)
+        for link, d in zip(self.links, self.topology.distances_m(path), strict=True):
             distances = np.interp(grid, times, d)
             report = link.advance(distances, SAMPLE_INTERVAL_S)
             out.append(

@@ -11,8 +11,8 @@ import pytest
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline, equal_snr_point, grid_action_towards
 from fgw_service.policy.oracle import oracle
-from fgw_service.policy.rewards import balanced_nodes
 from fgw_service.policy.sweep import run_sweep
+from fgw_service.topology import Topology
 from fgw_service.world import link_snr_db
 from tests.policy.conftest import scenario
 
@@ -60,7 +60,7 @@ def test_baseline_targets() -> None:
 def test_oracle_finds_the_balanced_cell_of_the_asymmetric_scenario() -> None:
     s = scenario("asymmetric")
     best = oracle(s)
-    assert best.nodes == balanced_nodes(s) == ["fgw", "fap"]
+    assert best.nodes == Topology.from_scenario(s).balanced_nodes == ["fgw", "fap"]
     x, y = best.cell_m
     assert x % 25 == 0 and y % 25 == 0
     # nearer the lower-power Backhaul than the FAP, as the paper found

@@ -50,7 +50,6 @@ def _env_flights(scenario, target_m, steps: int, seeds: range) -> list[dict[str,
     """The same policy flown in the training env from the same start, once per seed: the last
     20 s mean of every balanced node's throughput."""
     from fgw_service.policy.env import PositioningEnv
-    from fgw_service.policy.rewards import balanced_throughputs
 
     out = []
     env = PositioningEnv(scenario, random_start=False)
@@ -60,11 +59,7 @@ def _env_flights(scenario, target_m, steps: int, seeds: range) -> list[dict[str,
         series = []
         for _ in range(steps):
             obs, _, _, _, info = env.step(policy.predict(obs)[0])
-            series.append(
-                balanced_throughputs(
-                    scenario, info["link_throughputs_mbps"], info["fap_throughputs_mbps"]
-                )
-            )
+            series.append(env.topology.balanced_throughputs(info["link_throughputs_mbps"]))
         out.append({k: float(np.mean([x[k] for x in series[-20:]])) for k in series[-1]})
     return out
 

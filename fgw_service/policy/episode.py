@@ -1,0 +1,106 @@
+"""One evaluation episode, flown and recorded second by second: shared by the evaluation, the
+flown oracle, training's model selection and the benchmarks.
+
+Owns :func:`run_episode` (the env from the evaluation's fixed start, a controller deciding every
+interval, every balanced node's throughput per second from the topology), the controllers it is
+flown with (:func:`policy_controller`, :func:`baseline_controller`) and the headline window
+:data:`LAST_S`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from fgw_service.config import Scenario
+from fgw_service.policy.actions import Action
+from fgw_service.policy.baselines import Baseline
+from fgw_service.policy.env import PositioningEnv
+
+__all__ = ["LAST_S", "Controller", "baseline_controller", "policy_controller", "run_episode"]
+
+#: the headline window: mean throughput over the last 20 s of an episode
+LAST_S = 20.0
+
+#: decides an action from the observation and the env's ``info``
+Controller = Callable[[np.ndarray, dict[str, Any]], int]
+
+
+def policy_controller(model) -> Controller:
+    """A controller that asks a trained SB3 model for its greedy action."""
+
+    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
+        action, _ = model.predict(obs, deterministic=True)
+        return int(action)
+
+    return act
+
+
+def baseline_controller(baseline: Baseline) -> Controller:
+    """A controller that flies a geometric baseline."""
+
+    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
+        positions = {k: np.asarray(v) for k, v in info["positions_m"].items()}
+        return int(baseline.act(tuple(info["setpoint_m"]), positions))
+
+    return act
+
+
+def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[str, Any]:
+    """Fly one evaluation episode (fixed start) and record it second by second."""
+    env = PositioningEnv(scenario, random_start=False)
+    obs, info = env.reset(seed=seed)
+    assert env.world is not None
+    info = {**info, "positions_m": {k: v.tolist() for k, v in env.world.positions_m().items()}}
+    s = scenario
+    topo = env.world.topology
+    fgw = topo.fgw.name
+    times, fgw_path, setpoints, actions, per_node = [], [], [], [], []
+    link_tput, snrs, rewards = [], [], []
+    flown = 0.0
+    done = False
+    while not done:
+        action = controller(obs, info)
+        obs, reward, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        flown += info["fgw_flown_m"]
+        times.append(info["time_s"])
+        fgw_path.append(info["positions_m"][fgw][:2])
+        setpoints.append(info["setpoint_m"])
+        actions.append(Action(int(action)).name)
+        per_node.append(topo.balanced_throughputs(info["link_throughputs_mbps"]))
+        link_tput.append(info["link_throughputs_mbps"])
+        snrs.append(info["receiver_snrs_db"])
+        rewards.append(info["paper_reward"])
+    env.close()
+    nodes = list(per_node[0])
+    series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
+    decision_s = s.episode.decision_interval_s
+    last = max(1, int(round(LAST_S / decision_s)))
+    last_mean = {n: float(np.mean(series[n][-last:])) for n in nodes}
+    final = info["positions_m"]
+    fgw_final = np.asarray(final[fgw][:2])
+    distances = {
+        name: float(np.linalg.norm(fgw_final - np.asarray(p[:2])))
+        for name, p in final.items()
+        if name != fgw
+    }
+    return {
+        "seed": seed,
+        "final_position_m": [float(v) for v in fgw_final],
+        "final_distances_m": distances,
+        "time_s": times,
+        "throughput_mbps": series,
+        "last20s_throughput_mbps": last_mean,
+        "last20s_min_throughput_mbps": min(last_mean.values()),
+        "min_throughput_mbps": [min(p.values()) for p in per_node],
+        "distance_flown_m": round(flown, 2),
+        "fgw_path_m": [[round(float(v), 2) for v in p] for p in fgw_path],
+        "setpoints_m": setpoints,
+        "actions": actions,
+        "link_throughputs_mbps": link_tput,
+        "receiver_snrs_db": snrs,
+        "rewards": rewards,
+    }
