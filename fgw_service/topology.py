@@ -29,7 +29,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -306,11 +306,3 @@ class Topology:
         """Each balanced node's throughput over one interval."""
         return dict(zip(self.balanced_nodes, self.flow_throughputs_mbps(link_mbps), strict=True))
 
-    def describe(self) -> dict[str, Any]:
-        """A JSON-ready summary: links as [source, sink], the vehicles, the balanced nodes."""
-        return {
-            "links": [[link.source, link.sink] for link in self.links],
-            "vehicles": [n.name for n in self.uavs],
-            "traffic": self.traffic,
-            "balanced_nodes": self.balanced_nodes,
-        }
