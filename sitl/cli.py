@@ -121,7 +121,7 @@ def build_server(
         if airborne:
             # A hovering start is an airborne vehicle in GUIDED (FAPs fly their schedule).
             v.mode = type(v.mode).GUIDED
-        node = ([scenario.fgw] + list(scenario.faps))[i]
+        node = world.topology.uavs[i]
         if fap_missions and node.waypoints:
             wps = [(w.t_s, (w.position_m[0], w.position_m[1],
                             w.position_m[2] if len(w.position_m) == 3 else

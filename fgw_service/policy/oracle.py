@@ -17,6 +17,9 @@ than a fresh one (``docs/evaluation.md``, "Why a flown oracle"), so no flight ne
 oracle. :func:`flown_oracle` is the realistic reference beside it: the best fixed cell an FGW can
 fly straight to from its start, links carried along the flight, screened link-only and verified
 in the env.
+
+Owns both searches; link ends, distances, offered loads and the flows' composition are the
+topology's, the episode it verifies with :mod:`fgw_service.policy.episode`'s.
 """
 
 from __future__ import annotations

@@ -1,4 +1,7 @@
-"""Wiring the daemon: endpoints, signing, policy, logging, signals (``fgw-service run``)."""
+"""Wiring the daemon: endpoints, signing, policy, logging, signals (``fgw-service run``).
+
+Owns that wiring; the vehicles and their order (the FGW, then each FAP) are the topology's.
+"""
 
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ from fgw_service.service.daemon import Service
 from fgw_service.service.live import LiveView
 from fgw_service.service.mavlink import VehicleLink, parse_endpoint, signing_key_from_text
 from fgw_service.service.record import FlightRecord
+from fgw_service.topology import Topology
 
 __all__ = [
     "endpoints_for",
@@ -35,7 +39,7 @@ def endpoints_for(
 ) -> list[str]:
     """The FGW's then each FAP's connection string: the flags, else ``service.endpoints``, else
     the SITL's numbering (``udpout:127.0.0.1:5760 + 10 i``). ValueError naming the flag."""
-    n = 1 + len(scenario.faps)
+    n = len(Topology.from_scenario(scenario).uavs)
     configured = list(scenario.service.endpoints)
     if configured and len(configured) != n:
         raise ValueError(
@@ -110,7 +114,7 @@ def build_service(
     """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``) and live view."""
     key = signing_key_for(scenario)
     geo = GeoFrame.from_home(scenario.venue.home)
-    names = [scenario.fgw.name, *[f.name for f in scenario.faps]]
+    names = [n.name for n in Topology.from_scenario(scenario).uavs]
     if len(endpoints) != len(names):
         raise ValueError(
             f"endpoints: need {len(names)} (the FGW, then each FAP), got {len(endpoints)}"
