@@ -156,6 +156,8 @@ class Topology:
         #: the Backhaul's fixed position, venue ENU metres (read-only)
         self.backhaul_m = np.asarray(s.position3_m(self.backhaul), dtype=float)
         self.backhaul_m.flags.writeable = False
+        #: where every node ends (x, y): its last waypoint, or its start
+        self._final_xy = {n.name: np.asarray(s.final_position3_m(n)[:2]) for n in self.nodes}
         self.traffic: str = s.traffic.mode
         ends = {(link.source, link.sink): i for i, link in enumerate(s.links)}
         #: index of the Backhaul -> FGW link
@@ -263,6 +265,13 @@ class Topology:
                 raise ValueError(f"positions_m: no position for node {exc.args[0]!r}") from None
             out.append(np.linalg.norm(np.asarray(a) - np.asarray(b), axis=-1))
         return out
+
+    def cell_distances_m(self, cells_m: ArrayLike) -> list[np.ndarray]:
+        """Every link's length, shape (cells,), with the FGW at each cell (x, y), shape
+        (cells, 2), and every other node where it ends (x, y): the grid the oracle searches."""
+        where = {n.name: self._final_xy[n.name] for n in self.fgw_peers}
+        where[self.fgw.name] = np.asarray(cells_m, dtype=float)
+        return self.distances_m(where)
 
     def distances_along(self, path_m: ArrayLike) -> list[np.ndarray]:
         """Every link's length along a flown path of the vehicles (:meth:`positions_along`)."""

@@ -150,6 +150,17 @@ def test_distances_from_a_point_a_path_and_a_grid() -> None:
         t.distances_m({"bh": [0, 0], "gw": [0, 0], "ap1": [0, 0]})
 
 
+def test_cell_distances_put_the_fgw_on_each_cell_and_the_others_where_they_end() -> None:
+    s = make(2)
+    data = s.model_dump()
+    data["nodes"][2]["waypoints"] = [{"t_s": 30.0, "position_m": [600.0, 900.0]}]  # ap1 moves
+    t = Topology.from_scenario(parse_scenario(data))
+    d = t.cell_distances_m([[0.0, 500.0], [600.0, 500.0]])
+    assert d[0] == pytest.approx([0.0, 600.0])  # to the Backhaul at (0, 500)
+    assert d[1] == pytest.approx([math.hypot(600, 400), 400.0])  # to ap1's last waypoint
+    assert d[2] == pytest.approx([math.hypot(1000, 500), math.hypot(400, 500)])  # ap2 hovers
+
+
 def test_throughputs_need_one_value_per_link() -> None:
     with pytest.raises(ValueError, match="3 link throughputs"):
         Topology.from_scenario(make(2)).flow_throughputs_mbps([1.0, 2.0])

@@ -136,12 +136,9 @@ def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
     """Each cell's settled (fresh-link) throughput per balanced node, shape (cells, nodes),
     and the SNR at every link's receiver, shape (cells, links), the FGW at each cell and every
     other node at its final position (x, y); ``curves`` from :func:`_settled_curves`."""
-    s = scenario
-    topo = Topology.from_scenario(s)
-    where = {n.name: np.asarray(s.final_position3_m(n)[:2]) for n in topo.fgw_peers}
-    where[topo.fgw.name] = cells
+    topo = Topology.from_scenario(scenario)
     link_mbps, link_snr = [], []
-    for link, dist in zip(topo.links, topo.distances_m(where), strict=True):
+    for link, dist in zip(topo.links, topo.cell_distances_m(cells), strict=True):
         d_grid, t_grid = curves[link.index]
         link_mbps.append(np.interp(dist, d_grid, t_grid))
         link_snr.append(link_snr_db(link.settings, np.maximum(dist, 1.0)))

@@ -53,6 +53,7 @@ import yaml
 
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario, load_scenario, parse_scenario
+from fgw_service.topology import Topology
 from fgw_service.world import link_snr_db
 
 __all__ = [
@@ -141,10 +142,9 @@ def _feasible(scenario: Scenario) -> bool:
     ys = np.arange(0.0, s.venue.height_m + 1e-9, step)
     cells = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
     worst = np.full(len(cells), np.inf)
-    for link in s.links:
-        peer = s.fgw_peer(link)
-        d = np.linalg.norm(cells - np.asarray(s.final_position3_m(peer)[:2]), axis=1)
-        worst = np.minimum(worst, link_snr_db(link, np.maximum(d, 1.0)))
+    topo = Topology.from_scenario(s)
+    for link, d in zip(topo.links, topo.cell_distances_m(cells), strict=True):
+        worst = np.minimum(worst, link_snr_db(link.settings, np.maximum(d, 1.0)))
     return bool(worst.max() >= MIN_RELAY_SNR_DB)
 
 

@@ -47,11 +47,13 @@ def test_every_scenario_loads_and_a_relay_is_possible(drawn):
         xs = np.arange(0, s.venue.width_m + 1, 25.0)
         ys = np.arange(0, s.venue.height_m + 1, 25.0)
         cells = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+        final = {n.name: np.asarray(s.final_position3_m(n)[:2]) for n in s.nodes}
+        # each link's far end from the FGW: the Backhaul or a FAP
+        peers = [link.source if link.sink == s.fgw.name else link.sink for link in s.links]
         worst = np.min(
             [
-                link_snr_db(link, np.maximum(np.linalg.norm(cells - np.asarray(
-                    s.final_position3_m(s.fgw_peer(link))[:2]), axis=1), 1.0))
-                for link in s.links
+                link_snr_db(link, np.maximum(np.linalg.norm(cells - final[p], axis=1), 1.0))
+                for link, p in zip(s.links, peers, strict=True)
             ],
             axis=0,
         )
