@@ -300,6 +300,23 @@ class Topology:
             return [float(v) for v in rule.flow_mbps]
         return [float(t[f.hops[0]]) for f in self.flows]
 
+    def flow_throughputs_array(self, link_mbps: ArrayLike) -> np.ndarray:
+        """:meth:`flow_throughputs_mbps` for many intervals or cells at once: ``link_mbps`` of
+        shape (..., links) gives shape (..., flows), by the same rule."""
+        t = np.asarray(link_mbps, dtype=float)
+        if t.shape[-1:] != (len(self.links),):
+            raise ValueError(
+                f"link_mbps must hold {len(self.links)} link throughputs on its last axis, "
+                f"got shape {t.shape}"
+            )
+        if not self.relayed:
+            return t[..., [f.hops[0] for f in self.flows]]
+        offered = np.array([f.offered_load_mbps for f in self.flows])
+        backhaul = t[..., self.backhaul_link, None]
+        # radio.relay_throughput: shares in proportion to the offered loads, at most the loads
+        shares = np.where(backhaul >= offered.sum(), offered, backhaul * offered / offered.sum())
+        return np.minimum(shares, t[..., [f.hops[-1] for f in self.flows]])
+
     def fap_throughputs_mbps(self, link_mbps: Sequence[float]) -> list[float]:
         """Each FAP's end-to-end throughput (the flow it receives), in FAP order."""
         flows = self.flow_throughputs_mbps(link_mbps)

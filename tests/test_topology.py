@@ -184,3 +184,18 @@ def test_the_rules_the_config_applies() -> None:
     with pytest.raises(ConfigError, match=r"t.yaml: links: need exactly"):
         make(2, order=[0, 1, 1])
 
+
+
+@pytest.mark.parametrize("mode", ["per_link", "relayed"])
+def test_flow_throughputs_on_arrays_follow_the_scalar_rule(mode):
+    """The array form (the oracle's grid, the relock controller's cells) gives what the scalar
+    form gives for every row, the Backhaul hop above and below the offered loads."""
+    rng = np.random.default_rng(3)
+    topo = Topology.from_scenario(make(3, mode))
+    rows = rng.uniform(0.0, 250.0, size=(200, len(topo.links)))
+    rows[:5, topo.backhaul_link] = 500.0  # more than every flow offers together
+    grid = topo.flow_throughputs_array(rows.reshape(20, 10, -1))
+    scalar = np.array([topo.flow_throughputs_mbps(r) for r in rows]).reshape(20, 10, -1)
+    np.testing.assert_allclose(grid, scalar, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="link_mbps must hold"):
+        topo.flow_throughputs_array(rows[:, :2])

@@ -143,7 +143,7 @@ def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
         link_mbps.append(np.interp(dist, d_grid, t_grid))
         link_snr.append(link_snr_db(link.settings, np.maximum(dist, 1.0)))
     link_mbps = np.stack(link_mbps, axis=1)  # (cells, links)
-    balanced = np.array([topo.flow_throughputs_mbps(row) for row in link_mbps])
+    balanced = topo.flow_throughputs_array(link_mbps)
     return balanced, np.stack(link_snr, axis=1)
 
 
