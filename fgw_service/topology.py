@@ -142,6 +142,8 @@ class Topology:
 
     def __init__(self, scenario: Scenario) -> None:
         s = scenario
+        #: the scenario this topology was built from
+        self.scenario: Scenario = s
         self.nodes: tuple[Node, ...] = tuple(s.nodes)
         self._by_name = {n.name: n for n in self.nodes}
         roles = [(n.name, n.role) for n in self.nodes]

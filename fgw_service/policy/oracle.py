@@ -50,6 +50,7 @@ __all__ = [
     "OracleResult",
     "fap_paths",
     "flown_oracle",
+    "grid_cells",
     "oracle",
     "screen_cell",
     "settled_curve",
@@ -117,7 +118,7 @@ class OracleResult:
         }
 
 
-def _grid(scenario: Scenario, step_m: float) -> np.ndarray:
+def grid_cells(scenario: Scenario, step_m: float) -> np.ndarray:
     """Every cell of the venue on a ``step_m`` grid from the origin, shape (cells, 2)."""
     xs = np.arange(0.0, scenario.venue.width_m + 1e-9, step_m)
     ys = np.arange(0.0, scenario.venue.height_m + 1e-9, step_m)
@@ -150,7 +151,7 @@ def _settled_cells(scenario: Scenario, cells: np.ndarray, curves: list):
 def oracle(scenario: Scenario, seed: int = 0) -> OracleResult:
     """Search every grid cell for the best settled minimum throughput (see module docstring)."""
     s = scenario
-    cells = _grid(s, s.episode.step_m)
+    cells = grid_cells(s, s.episode.step_m)
     balanced, snrs = _settled_cells(s, cells, _settled_curves(s, seed))
     nodes = Topology.from_scenario(s).balanced_nodes
     mins = balanced.min(axis=1)
@@ -425,7 +426,7 @@ def flown_oracle(
             screened[key] = screen_cell(s, key, faps_m, screen_seeds, LAST_S)[0]
 
     say(f"flown oracle: screening a {screen_step:g} m grid")
-    screen(_grid(s, screen_step))
+    screen(grid_cells(s, screen_step))
     if refine:
         top = sorted(screened, key=lambda c: -screened[c])[:verify]
         near = [

@@ -1,0 +1,532 @@
+"""The rate-lock controller, ``relock``: closed-loop positioning that sees a link land a rate low
+and tries again.
+
+Why. Minstrel-HT learns rates by sampling. A link that *arrives* at its distance by flight often
+settles one MCS below what a fresh link there settles on, and stays there (docs/radio.md; ns-3
+does the same). A dip towards that link's peer and back undoes it as a fresh draw: close to the
+peer the link climbs to high rates, and on the way back it steps down again, landing on the right
+rate with a good chance. A controller that watches its links can therefore tell which level it
+landed on and retry; an open-loop flight cannot.
+
+What it knows. Only what a real FGW knows: every node's position, the FAPs' flight plans (their
+waypoints), its own links' measured throughput each decision, and a prior: each link's *settled
+curve*, the throughput a fresh link settles on at each distance (:class:`SettledPrior`, measured
+once on the radio model). Never the seed, never future throughput.
+
+The rule, decision by decision:
+
+1. **Target.** While a FAP is still flying its plan, the target is the grid cell the settled
+   curves predict best for the nodes' *current* positions (the FGW follows). Once every FAP hovers
+   at its last waypoint, the target is the best cell for those final positions. "Best": the
+   highest minimum over the balanced nodes of their settled throughput, and among the cells within
+   1 % of it (throughput is step-like in distance, so many tie) the one with the most *band slack*:
+   the distance each link could still grow before its settled level drops, at least. Slack means
+   a later dip towards one peer can stay clear of the other links' lower bands.
+2. **Judge.** At the target, with the FGW hovering and every FAP at rest, wait ``settle_s``, then
+   average each link's throughput over ``window_s``. A link is *locked* when it carries less than
+   ``lock_fraction`` of its settled level at the distance flown.
+3. **Worth it?** Only if lifting the locked links to their settled levels would raise the
+   objective (the minimum over the balanced nodes) by ``min_gain``: a locked link with surplus
+   (a relayed FAP hop faster than its share of the Backhaul) is left alone.
+4. **Dip.** The locked link whose lift alone raises the objective most (the bottleneck) gets a
+   dip: fly to a grid cell near its peer where its settled level is ``dip_factor`` times its level
+   at the target (two MCS steps up: deep enough for Minstrel-HT to leave its low rate), hold
+   ``dip_hold_s``, come back, and judge again. Of the cells deep enough, the nearest one that
+   keeps every other *unlocked* link's objective intact (its settled level at the dip point,
+   landed on, would not lower the objective) is chosen; where no such cell exists, the deepest
+   collateral-free cell still ``min_dip_ratio`` deep, if this link's deep dips have already
+   knocked another link down before (the controller remembers which dips did); otherwise the deep
+   cell that hurts the others least.
+5. **Repeat** while a link stays locked; after ``backoff_after`` failed dips in a row the next
+   waits ``backoff_s`` (doubling), so a link that cannot be freed does not keep the FGW away. A
+   healthy position is re-judged every ``recheck_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fgw_service.config import Scenario
+from fgw_service.policy.actions import Action
+from fgw_service.policy.baselines import grid_action_towards
+from fgw_service.policy.oracle import grid_cells, settled_curve, straight_path
+from fgw_service.topology import Topology
+from fgw_service.world import SAMPLE_INTERVAL_S, flight_limits, make_link
+
+__all__ = [
+    "PRIOR_SEEDS",
+    "RelockController",
+    "RelockSettings",
+    "SettledPrior",
+    "relock_controller",
+]
+
+#: the prior's seeds: a fresh link's settled level is a draw too (at a band edge a fresh link
+#: can settle a rate low), so the curves are the mean over these seeds, made non-increasing
+PRIOR_SEEDS = (0, 1)
+#: the plan's link-only screen: the link seeds, apart from every evaluation's and the prior's
+_PLAN_SEED_BASE = 90_000
+
+
+@dataclass(frozen=True)
+class RelockSettings:
+    """The controller's knobs, each explained in the module docstring's steps."""
+
+    #: step 2: a link is locked below this share of its settled level
+    lock_fraction: float = 0.9
+    #: step 2: seconds at the target before measuring, and the measuring window
+    settle_s: float = 4.0
+    window_s: float = 4.0
+    #: step 4: a dip goes where the link's settled level is this multiple of its target level
+    dip_factor: float = 2.0
+    #: step 4: a shallower, collateral-free dip must still reach this multiple
+    min_dip_ratio: float = 1.25
+    #: step 4: seconds hovering at the dip point
+    dip_hold_s: float = 2.0
+    #: step 3: lift the objective by at least this fraction, or leave the links alone
+    min_gain: float = 0.03
+    #: step 1: cells within this fraction of the best settled objective tie
+    plateau: float = 0.01
+    #: step 5: re-judge a healthy position this often; back off after this many failed dips
+    recheck_s: float = 20.0
+    backoff_after: int = 3
+    backoff_s: float = 30.0
+    #: the FGW (and a FAP) counts as there within this distance of its point
+    hover_tolerance_m: float = 3.0
+    #: step 1: screen open-loop routes at all (off: straight to the best cell, closed loop only)
+    plan: bool = True
+    #: step 1: the plan screens routes to this many of the best cells, on these link seeds
+    plan_targets: int = 3
+    plan_seeds: tuple[int, ...] = (0, 1, 2, 3)
+    #: step 1: the plan judges a route by this many seconds at its target after arrival
+    plan_measure_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        for name in ("settle_s", "window_s", "dip_hold_s", "recheck_s", "backoff_s",
+                     "hover_tolerance_m", "plan_measure_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not 0 < self.lock_fraction <= 1:
+            raise ValueError(f"lock_fraction must be in (0, 1], got {self.lock_fraction!r}")
+        if not 1 < self.min_dip_ratio <= self.dip_factor:
+            raise ValueError(
+                f"min_dip_ratio must be in (1, dip_factor], got {self.min_dip_ratio!r}"
+            )
+        if self.plan_targets < 1 or not self.plan_seeds:
+            raise ValueError("plan_targets must be >= 1 and plan_seeds non-empty")
+
+
+class SettledPrior:
+    """Each link's settled throughput against distance (the controller's prior).
+
+    The mean over :data:`PRIOR_SEEDS` of fresh links settled at each distance
+    (:func:`~fgw_service.policy.oracle.settled_curve`), then its running maximum from far to near,
+    so the level never falls as the FGW comes closer: a fresh link's own lock-ins at band edges
+    are draws, not the level it can reach.
+    """
+
+    def __init__(self, distances_m: Sequence[np.ndarray], levels_mbps: Sequence[np.ndarray]):
+        if len(distances_m) != len(levels_mbps) or not distances_m:
+            raise ValueError("distances_m and levels_mbps: one curve per link, at least one")
+        self.distances_m = [np.asarray(d, float) for d in distances_m]
+        self.levels_mbps = [
+            np.maximum.accumulate(np.asarray(t, float)[::-1])[::-1] for t in levels_mbps
+        ]
+        #: the plan's link-only screens, by route, start and peers: deterministic given those,
+        #: so flights of one scenario from one start (an evaluation's seeds) screen once
+        self.screens: dict[tuple, float] = {}
+
+    @classmethod
+    def measure(
+        cls, scenario: Scenario | Topology, seeds: Sequence[int] = PRIOR_SEEDS
+    ) -> SettledPrior:
+        """Measure the curves on the radio model (a few seconds per link)."""
+        topo = Topology.of(scenario)
+        s = topo.scenario
+        diag = float(np.hypot(s.venue.width_m, s.venue.height_m))
+        dists, levels = [], []
+        for i in range(len(topo.links)):
+            runs = [settled_curve(topo, i, diag, seed=1000 * i + 17 * k) for k in seeds]
+            dists.append(runs[0][0])
+            levels.append(np.mean([t for _d, t in runs], axis=0))
+        return cls(dists, levels)
+
+    def level(self, link: int, distance_m):
+        """The settled level of ``link`` at ``distance_m`` (any shape), Mbit/s."""
+        return np.interp(distance_m, self.distances_m[link], self.levels_mbps[link])
+
+    def band_edge(self, link: int, distance_m, fraction: float = 0.97):
+        """How far the link may be while its level stays within ``fraction`` of its level at
+        ``distance_m`` (the far edge of its MCS band there), m."""
+        d, t = self.distances_m[link], self.levels_mbps[link]
+        want = fraction * self.level(link, distance_m)
+        idx = np.searchsorted(-t, -np.asarray(want), side="right") - 1  # t is non-increasing
+        return d[np.clip(idx, 0, len(d) - 1)]
+
+
+@dataclass
+class _Dip:
+    """A detour under way: the link it serves (-1: the plan's route), where, how long held."""
+
+    link: int
+    point: tuple[float, float]
+    held_s: float = 0.0
+    before: np.ndarray | None = None  # the measured link levels when it was decided
+
+
+@dataclass
+class _State:
+    target: tuple[float, float] | None = None
+    planned: bool = False
+    route: list = field(default_factory=list)
+    dip: _Dip | None = None
+    last_dip: _Dip | None = None  # the dip just flown, until the judgement after it
+    window: deque = field(default_factory=deque)
+    at_target_s: float = 0.0
+    next_judge_s: float = 0.0
+    fails: int = 0
+    collateral: dict = field(default_factory=dict)
+
+
+class RelockController:
+    """The ``relock`` controller for one scenario (module docstring).
+
+    Args:
+        scenario: the scenario flown (its topology, venue, grid and the FAPs' flight plans).
+        prior: the settled curves; measured with :meth:`SettledPrior.measure` when omitted.
+        settings: the knobs; :class:`RelockSettings` by default.
+
+    :meth:`decide` is called once per decision interval with what the FGW knows then;
+    :attr:`events` records every plan, judgement and dip (the daemon logs them).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        prior: SettledPrior | None = None,
+        settings: RelockSettings | None = None,
+    ) -> None:
+        self.topology = topo = Topology.of(scenario)
+        self.scenario = s = topo.scenario
+        self.settings = settings or RelockSettings()
+        self.prior = prior or SettledPrior.measure(topo)
+        if len(self.prior.distances_m) != len(topo.links):
+            raise ValueError(
+                f"prior: holds {len(self.prior.distances_m)} curves, the scenario has "
+                f"{len(topo.links)} links"
+            )
+        self.step_m = s.episode.step_m
+        self.dt_s = s.episode.decision_interval_s
+        self.cells = grid_cells(s, self.step_m)
+        self.peers = [link.peer for link in topo.links]
+        self.plans = {
+            f.name: (
+                max((w.t_s for w in f.waypoints), default=0.0),
+                np.asarray(s.final_position3_m(f)[:2], float),
+            )
+            for f in topo.faps
+        }
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything learnt in a flight (a new episode or a new flight)."""
+        self._st = _State()
+        self.events: list[dict] = []
+
+    @property
+    def target_m(self) -> tuple[float, float] | None:
+        """Where the controller wants the FGW to hover."""
+        return self._st.target
+
+    @property
+    def mode(self) -> str:
+        """``"go"`` (to or at the target) or ``"dip"`` (on a detour)."""
+        return "go" if self._st.dip is None else "dip"
+
+    # --- the objective ---------------------------------------------------------------------
+    def objective(self, link_mbps) -> np.ndarray:
+        """The minimum over the balanced nodes, for link throughputs of shape (..., links)."""
+        return self.topology.flow_throughputs_array(link_mbps).min(axis=-1)
+
+    def _levels_at(self, points: np.ndarray, peers: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Each link's settled level with the FGW at each point: shape (points, links)."""
+        return np.stack(
+            [
+                self.prior.level(i, np.linalg.norm(points - peers[p], axis=-1))
+                for i, p in enumerate(self.peers)
+            ],
+            axis=-1,
+        )
+
+    def _ranked_cells(self, peers: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The plateau's cells (within ``plateau`` of the best settled objective), the most
+        band slack first (step 1)."""
+        mins = self.objective(self._levels_at(self.cells, peers))
+        plateau = np.flatnonzero(mins >= (1.0 - self.settings.plateau) * mins.max())
+        slack = np.full(len(plateau), np.inf)
+        for i, p in enumerate(self.peers):
+            d = np.linalg.norm(self.cells[plateau] - peers[p], axis=-1)
+            slack = np.minimum(slack, self.prior.band_edge(i, d) - d)
+        return self.cells[plateau[np.argsort(-slack, kind="stable")]]
+
+    def best_cell(self, peers: Mapping[str, np.ndarray]) -> tuple[float, float]:
+        """Step 1: the best cell for the peers where ``peers`` has them."""
+        best = self._ranked_cells(peers)[0]
+        return (float(best[0]), float(best[1]))
+
+    # --- decisions -------------------------------------------------------------------------
+    def faps_at_rest(self, time_s: float, positions: Mapping[str, np.ndarray]) -> bool:
+        """Every FAP has flown its plan and hovers at its last waypoint."""
+        tol = self.settings.hover_tolerance_m
+        return all(
+            time_s >= t_end and float(np.linalg.norm(positions[name] - end)) <= tol
+            for name, (t_end, end) in self.plans.items()
+        )
+
+    def decide(
+        self,
+        time_s: float,
+        setpoint_m: Sequence[float],
+        positions_m: Mapping[str, Sequence[float]],
+        link_mbps: Sequence[float] | None,
+    ) -> Action:
+        """The next action from what the FGW knows at ``time_s``: its setpoint, every node's
+        position, and each link's throughput over the last interval (``None`` before the
+        first)."""
+        cfg, st = self.settings, self._st
+        pos = {k: np.asarray(v, float)[:2] for k, v in positions_m.items()}
+        sp = (float(setpoint_m[0]), float(setpoint_m[1]))
+        fgw = pos[self.topology.fgw.name]
+        rest = self.faps_at_rest(time_s, pos)
+        if not rest or st.target is None and not st.planned:
+            st.target = self.best_cell(pos)  # follow the FAPs while they fly
+            st.window.clear()
+            st.at_target_s = 0.0
+        if rest and not st.planned:
+            st.planned = True
+            if cfg.plan:
+                self._plan_route(time_s, sp, pos)  # from the setpoint's cell: same every flight
+        if st.dip is not None:
+            dip = st.dip
+            if sp == dip.point and math.dist(fgw, dip.point) <= 2 * cfg.hover_tolerance_m:
+                dip.held_s += self.dt_s
+                if dip.held_s >= cfg.dip_hold_s:
+                    if dip.link < 0 and st.route:
+                        st.dip = _Dip(link=-1, point=st.route.pop(0))
+                    else:  # done: back to the target
+                        st.dip, st.last_dip = None, dip
+                        st.at_target_s = 0.0
+                        st.window.clear()
+            if st.dip is not None:
+                return grid_action_towards(sp, st.dip.point, self.step_m)
+        at = sp == st.target and math.dist(fgw, st.target) <= cfg.hover_tolerance_m
+        if at and rest:
+            st.at_target_s += self.dt_s
+            if st.at_target_s > cfg.settle_s and link_mbps is not None:
+                st.window.append(np.asarray(link_mbps, float))
+            while len(st.window) * self.dt_s > cfg.window_s + 1e-9:
+                st.window.popleft()
+            if len(st.window) * self.dt_s >= cfg.window_s - 1e-9 and time_s >= st.next_judge_s:
+                self._judge(time_s, pos)
+                if st.dip is not None:
+                    return grid_action_towards(sp, st.dip.point, self.step_m)
+        else:
+            st.at_target_s = 0.0
+            st.window.clear()
+        return grid_action_towards(sp, st.target, self.step_m)
+
+    # --- step 1: the plan ----------------------------------------------------------------
+    def _plan_route(
+        self, time_s: float, fgw: Sequence[float], pos: Mapping[str, np.ndarray]
+    ) -> None:
+        """Once the FAPs rest: screen a few open-loop routes link-only on the radio model and
+        fly the best. Straight to each of the best cells, or through a dip towards one peer
+        first: links that arrive by flight may land a rate low, and a route through a dip can
+        avoid it. Closed loop takes over on arrival."""
+        cfg, st = self.settings, self._st
+        routes = []
+        for cell in self._ranked_cells(pos)[: cfg.plan_targets]:
+            tgt = (float(cell[0]), float(cell[1]))
+            routes.append([tgt])
+            expected = self._levels_at(np.asarray(tgt)[None, :], pos)[0]
+            for i in range(len(self.peers)):
+                point = self._dip_point(i, expected, expected, pos, tgt, set())
+                if math.dist(point, tgt) > self.step_m:
+                    routes.append([point, tgt])
+        scores = [self._screen(fgw, route, pos) for route in routes]
+        best = int(np.argmax(scores))
+        route = routes[best]
+        st.target = route[-1]
+        st.route = list(route[1:-1])
+        if len(route) > 1:
+            st.dip = _Dip(link=-1, point=route[0])
+        self.events.append(
+            {
+                "t_s": round(time_s, 3),
+                "event": "plan",
+                "route_m": [list(p) for p in route],
+                "routes_screened": len(routes),
+                "predicted_mbps": round(scores[best], 2),
+                "direct_mbps": round(scores[0], 2),
+            }
+        )
+
+    def _screen(self, fgw: np.ndarray, route, pos: Mapping[str, np.ndarray]) -> float:
+        """The objective over ``plan_measure_s`` after flying ``route`` link-only (fresh links on
+        the radio model, straight legs from rest to rest at the flight limits, the FAPs where
+        they are), mean over ``plan_seeds``."""
+        cfg = self.settings
+        key = (
+            (cfg.plan_seeds, cfg.settle_s, cfg.plan_measure_s),
+            tuple(tuple(p) for p in route),
+            tuple(np.round(fgw, 1)),
+            tuple(tuple(np.round(pos[p], 1)) for p in self.peers),
+        )
+        if key in self.prior.screens:
+            return self.prior.screens[key]
+        lim = flight_limits(self.scenario)
+        legs, here = [], np.asarray(fgw, float)
+        for point in route:
+            point = np.asarray(point, float)
+            secs = math.dist(here, point) / lim.max_speed_mps
+            secs += lim.max_speed_mps / lim.max_accel_mps2 + 2.0
+            n = max(1, math.ceil(secs / SAMPLE_INTERVAL_S))
+            leg = straight_path(here, point, n, lim.max_speed_mps, lim.max_accel_mps2, 0.0)
+            legs.append(leg[:, :2])
+            here = point
+        last = round(cfg.plan_measure_s / SAMPLE_INTERVAL_S)
+        hold = round(cfg.settle_s / SAMPLE_INTERVAL_S) + last
+        path = np.concatenate([*legs, np.repeat(here[None, :], hold, axis=0)])
+        head = len(path) - last
+        dists = [np.linalg.norm(path - pos[p], axis=1) for p in self.peers]
+        values = []
+        for seed in cfg.plan_seeds:
+            means = []  # each link's mean over the window: the headline's per-node means
+            for i, d in enumerate(dists):
+                link = make_link(self.topology, i, _PLAN_SEED_BASE + 1000 * seed + i)
+                link.advance(d[:head], SAMPLE_INTERVAL_S)
+                means.append(link.advance(d[head:], SAMPLE_INTERVAL_S).throughput_mbps)
+            values.append(float(self.objective(np.asarray(means))))
+        self.prior.screens[key] = float(np.mean(values))
+        return self.prior.screens[key]
+
+    # --- steps 2-5: judge and dip --------------------------------------------------------
+    def _judge(self, time_s: float, pos: Mapping[str, np.ndarray]) -> None:
+        cfg, st = self.settings, self._st
+        measured = np.mean(st.window, axis=0)
+        st.window.clear()
+        target = np.asarray(st.target, float)
+        expected = self._levels_at(target[None, :], pos)[0]
+        low = measured < cfg.lock_fraction * expected
+        locked = np.flatnonzero(low)
+        event = {
+            "t_s": round(time_s, 3),
+            "event": "judge",
+            "measured_mbps": measured.round(2).tolist(),
+            "settled_mbps": expected.round(2).tolist(),
+            "locked": locked.tolist(),
+        }
+        last, st.last_dip = st.last_dip, None
+        if last is not None and last.before is not None:
+            # learn from the dip just flown: which links that were fine did it knock down?
+            was_ok = last.before >= cfg.lock_fraction * expected
+            for j in np.flatnonzero(was_ok & low):
+                if j != last.link:
+                    st.collateral.setdefault(last.link, set()).add(int(j))
+            st.fails = st.fails + 1 if low[last.link] else 0
+        now = float(self.objective(measured))
+        lifted = measured.copy()
+        lifted[locked] = expected[locked]
+        if locked.size == 0 or float(self.objective(lifted)) < (1.0 + cfg.min_gain) * now:
+            st.next_judge_s = time_s + cfg.recheck_s
+            self.events.append({**event, "decision": "hold"})
+            return
+
+        def lift_alone(i: int) -> tuple[float, float]:
+            one = measured.copy()
+            one[i] = expected[i]
+            return (float(self.objective(one)), -float(measured[i] / expected[i]))
+
+        link = max(locked.tolist(), key=lift_alone)
+        point = self._dip_point(
+            link, measured, expected, pos, st.target, st.collateral.get(link, set())
+        )
+        st.dip = _Dip(link=link, point=point, before=measured)
+        wait = 0.0
+        if st.fails >= cfg.backoff_after:
+            wait = cfg.backoff_s * 2 ** (st.fails - cfg.backoff_after)
+        st.next_judge_s = time_s + wait
+        self.events.append({**event, "decision": "dip", "link": link, "dip_m": list(point)})
+
+    def _dip_point(
+        self,
+        link: int,
+        measured: np.ndarray,
+        expected: np.ndarray,
+        pos: Mapping[str, np.ndarray],
+        target: tuple[float, float],
+        knocked: set,
+    ) -> tuple[float, float]:
+        """Step 4: where to dip for ``link``: deep enough, and sparing the other links that are
+        fine where another path allows (``knocked``: links this link's dips knocked before)."""
+        cfg = self.settings
+        levels = self._levels_at(self.cells, pos)  # (cells, links)
+        ratio = levels[:, link] / max(float(expected[link]), 1e-9)
+        deep = ratio >= cfg.dip_factor
+        if not deep.any():
+            deep = ratio >= ratio.max() - 1e-9
+        fine = [
+            j
+            for j in range(len(self.peers))
+            if j != link and measured[j] >= cfg.lock_fraction * expected[j]
+        ]
+        # would a fine link, landing on its settled level at the cell, lower the objective?
+        base = measured.copy()
+        base[link] = expected[link]
+        base_obj = float(self.objective(base))
+        harm = np.zeros(len(self.cells))
+        for j in fine:
+            trial = np.repeat(base[None, :], len(self.cells), axis=0)
+            trial[:, j] = np.minimum(levels[:, j], base[j])
+            harm = np.maximum(harm, base_obj - self.objective(trial))
+        safe = harm <= 1e-9
+        travel = np.linalg.norm(self.cells - np.asarray(target), axis=1)
+        if (deep & safe).any():
+            cand = np.flatnonzero(deep & safe)
+            k = cand[np.argmin(travel[cand])]
+        elif knocked & set(fine) and (safe & (ratio >= cfg.min_dip_ratio)).any():
+            cand = np.flatnonzero(safe & (ratio >= cfg.min_dip_ratio))
+            k = cand[np.lexsort((travel[cand], -ratio[cand]))[0]]
+        else:
+            cand = np.flatnonzero(deep)
+            k = cand[np.lexsort((travel[cand], harm[cand]))[0]]
+        return (float(self.cells[k, 0]), float(self.cells[k, 1]))
+
+
+def relock_controller(
+    scenario: Scenario,
+    prior: SettledPrior | None = None,
+    settings: RelockSettings | None = None,
+):
+    """An evaluation controller (``obs, info -> action``) around a fresh
+    :class:`RelockController`, which it carries as ``.controller``."""
+    ctrl = RelockController(scenario, prior, settings)
+
+    def act(obs, info) -> int:
+        return int(
+            ctrl.decide(
+                float(info.get("time_s", 0.0)),
+                info["setpoint_m"],
+                info["positions_m"],
+                info.get("link_throughputs_mbps"),
+            )
+        )
+
+    act.controller = ctrl
+    return act
