@@ -162,7 +162,7 @@ def build_server(
         if airborne:
             # A hovering start is an airborne vehicle in GUIDED (FAPs fly their schedule).
             v.start_in_mode(CopterMode.GUIDED)
-        node = ([scenario.fgw] + list(scenario.faps))[i]
+        node = world.topology.uavs[i]
         if fap_missions and node.waypoints:
             wps = [(w.t_s, (w.position_m[0], w.position_m[1],
                             w.position_m[2] if len(w.position_m) == 3 else
@@ -226,7 +226,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             scenario = load_scenario(args.config)
         except ConfigError as exc:
             raise ValueError(str(exc).splitlines()[0]) from None
-        _check_ports(args.base_port, 1 + len(scenario.faps), Path(args.config).name)
+        from fgw_service.topology import Topology
+
+        n_uavs = len(Topology.from_scenario(scenario).uavs)
+        _check_ports(args.base_port, n_uavs, Path(args.config).name)
         key_file, key_env = args.signing_key_file, args.signing_key_env
         if not key_file and not key_env:
             key_file, key_env = _config_signing(scenario, Path(args.config))
