@@ -15,15 +15,22 @@ once on the radio model). Never the seed, never future throughput.
 
 The rule, decision by decision:
 
-1. **Target.** While a FAP is still flying its plan, the target is the grid cell the settled
-   curves predict best for the nodes' *current* positions (the FGW follows). Once every FAP hovers
-   at its last waypoint, the target is the best cell for those final positions. "Best": the
+1. **Target.** While a FAP flies its plan the FGW follows: the target is the grid cell the
+   settled curves predict best for the nodes' *current* positions. From ``preposition_s`` before
+   the last FAP arrival (at once when every FAP hovers) the target is the best cell for where the
+   FAPs will rest, so the FGW settles its Backhaul link before the FAPs arrive. "Best": the
    highest minimum over the balanced nodes of their settled throughput, and among the cells within
-   1 % of it (throughput is step-like in distance, so many tie) the one with the most *band slack*:
-   the distance each link could still grow before its settled level drops, at least. Slack means
-   a later dip towards one peer can stay clear of the other links' lower bands.
-2. **Judge.** At the target, with the FGW hovering and every FAP at rest, wait ``settle_s``, then
-   average each link's throughput over ``window_s``. A link is *locked* when it carries less than
+   1 % of it (throughput is step-like in distance, so many tie) the one with the most *band slack*,
+   the distance each link could still grow before its settled level drops: slack lets a later dip
+   towards one peer stay clear of the other links' lower bands. At that moment the controller also
+   **plans its route**: it screens, link-only on the radio model, straight flights to the best few
+   cells and the same through a dip towards each peer first, and flies the best (the best
+   open-loop flight, after which closed loop takes over).
+2. **Judge.** At the target, hovering, a link can be judged once its peer rests (the Backhaul
+   always, a FAP at its last waypoint); it is first judged ``patience_s`` after that (a dip costs
+   the other links about a minute of lower throughput: a link gets time to climb on its own first),
+   later every ``recheck_s``. Each judgement waits ``settle_s`` at the target, then averages each
+   link's throughput over ``window_s``; a link is *locked* when it carries less than
    ``lock_fraction`` of its settled level at the distance flown.
 3. **Worth it?** Only if lifting the locked links to their settled levels would raise the
    objective (the minimum over the balanced nodes) by ``min_gain``: a locked link with surplus
@@ -31,15 +38,17 @@ The rule, decision by decision:
 4. **Dip.** The locked link whose lift alone raises the objective most (the bottleneck) gets a
    dip: fly to a grid cell near its peer where its settled level is ``dip_factor`` times its level
    at the target (two MCS steps up: deep enough for Minstrel-HT to leave its low rate), hold
-   ``dip_hold_s``, come back, and judge again. Of the cells deep enough, the nearest one that
-   keeps every other *unlocked* link's objective intact (its settled level at the dip point,
-   landed on, would not lower the objective) is chosen; where no such cell exists, the deepest
-   collateral-free cell still ``min_dip_ratio`` deep, if this link's deep dips have already
-   knocked another link down before (the controller remembers which dips did); otherwise the deep
-   cell that hurts the others least.
+   ``dip_hold_s``, come back, and judge again. A dip takes the other links further from their
+   peers, and a link taken well past the far edge of its MCS band usually comes back a rate low
+   itself. So a dip takes no fine link more than ``knock_margin_m`` past its band edge where
+   another cell allows, and the controller *learns* a tighter limit: when a dip knocks a fine
+   link down, the distance it went past its band edge becomes the limit for every later dip. Of
+   the cells deep enough, the nearest within the limit is chosen; where none is, the deepest
+   cell within the limit that is still ``min_dip_ratio`` deep; after ``escalate_after`` such
+   shallower dips failed in a row, or where there is no such cell, the deep cell that takes the
+   fine links least far past their band edges.
 5. **Repeat** while a link stays locked; after ``backoff_after`` failed dips in a row the next
-   waits ``backoff_s`` (doubling), so a link that cannot be freed does not keep the FGW away. A
-   healthy position is re-judged every ``recheck_s``.
+   waits ``backoff_s`` (doubling), so a link that cannot be freed does not keep the FGW away.
 """
 
 from __future__ import annotations
@@ -84,8 +93,12 @@ class RelockSettings:
     window_s: float = 4.0
     #: step 4: a dip goes where the link's settled level is this multiple of its target level
     dip_factor: float = 2.0
-    #: step 4: a shallower, collateral-free dip must still reach this multiple
+    #: step 4: a shallower dip, within the limit, must still reach this multiple
     min_dip_ratio: float = 1.25
+    #: step 4: how far past its band edge a dip may take a fine link until a knock teaches less
+    knock_margin_m: float = 50.0
+    #: step 4: after this many shallow dips failed in a row, dip deep whatever it costs
+    escalate_after: int = 2
     #: step 4: seconds hovering at the dip point
     dip_hold_s: float = 2.0
     #: step 3: lift the objective by at least this fraction, or leave the links alone
@@ -98,6 +111,10 @@ class RelockSettings:
     backoff_s: float = 30.0
     #: the FGW (and a FAP) counts as there within this distance of its point
     hover_tolerance_m: float = 3.0
+    #: step 1: head for where the FAPs will rest this long before the last one arrives
+    preposition_s: float = 120.0
+    #: step 2: a link is first judged this long after it can be (at the target, its peer at rest)
+    patience_s: float = 40.0
     #: step 1: screen open-loop routes at all (off: straight to the best cell, closed loop only)
     plan: bool = True
     #: step 1: the plan screens routes to this many of the best cells, on these link seeds
@@ -108,7 +125,7 @@ class RelockSettings:
 
     def __post_init__(self) -> None:
         for name in ("settle_s", "window_s", "dip_hold_s", "recheck_s", "backoff_s",
-                     "hover_tolerance_m", "plan_measure_s"):
+                     "hover_tolerance_m", "plan_measure_s", "preposition_s", "patience_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -178,6 +195,7 @@ class _Dip:
     point: tuple[float, float]
     held_s: float = 0.0
     before: np.ndarray | None = None  # the measured link levels when it was decided
+    shallow: bool = False  # a shallower dip, sparing another link
 
 
 @dataclass
@@ -188,10 +206,14 @@ class _State:
     dip: _Dip | None = None
     last_dip: _Dip | None = None  # the dip just flown, until the judgement after it
     window: deque = field(default_factory=deque)
+    judged: tuple = ()  # the links the window is gathered for
     at_target_s: float = 0.0
     next_judge_s: float = 0.0
+    first_judge_s: dict = field(default_factory=dict)  # per link, its first judgement's time
     fails: int = 0
-    collateral: dict = field(default_factory=dict)
+    #: learnt: how far past its band edge a dip may take a fine link
+    knock_m: float = math.inf
+    shallow_fails: int = 0  # shallow dips in a row that did not free their link
 
 
 class RelockController:
@@ -232,11 +254,15 @@ class RelockController:
             )
             for f in topo.faps
         }
+        self.last_arrival_s = max((t for t, _p in self.plans.values()), default=0.0)
+        #: where every peer rests in the end: the Backhaul, each FAP at its last waypoint
+        self.final_m = {topo.backhaul.name: topo.backhaul_m[:2].copy()}
+        self.final_m.update({name: end for name, (_t, end) in self.plans.items()})
         self.reset()
 
     def reset(self) -> None:
         """Forget everything learnt in a flight (a new episode or a new flight)."""
-        self._st = _State()
+        self._st = _State(knock_m=self.settings.knock_margin_m)
         self.events: list[dict] = []
 
     @property
@@ -281,13 +307,17 @@ class RelockController:
         return (float(best[0]), float(best[1]))
 
     # --- decisions -------------------------------------------------------------------------
+    def at_rest(self, name: str, time_s: float, positions: Mapping[str, np.ndarray]) -> bool:
+        """A peer rests: the Backhaul always, a FAP once it hovers at its last waypoint."""
+        if name not in self.plans:
+            return True
+        t_end, end = self.plans[name]
+        tol = self.settings.hover_tolerance_m
+        return time_s >= t_end and float(np.linalg.norm(positions[name] - end)) <= tol
+
     def faps_at_rest(self, time_s: float, positions: Mapping[str, np.ndarray]) -> bool:
         """Every FAP has flown its plan and hovers at its last waypoint."""
-        tol = self.settings.hover_tolerance_m
-        return all(
-            time_s >= t_end and float(np.linalg.norm(positions[name] - end)) <= tol
-            for name, (t_end, end) in self.plans.items()
-        )
+        return all(self.at_rest(name, time_s, positions) for name in self.plans)
 
     def decide(
         self,
@@ -303,15 +333,16 @@ class RelockController:
         pos = {k: np.asarray(v, float)[:2] for k, v in positions_m.items()}
         sp = (float(setpoint_m[0]), float(setpoint_m[1]))
         fgw = pos[self.topology.fgw.name]
-        rest = self.faps_at_rest(time_s, pos)
-        if not rest or st.target is None and not st.planned:
+        settling = time_s >= self.last_arrival_s - cfg.preposition_s or self.faps_at_rest(
+            time_s, pos
+        )
+        if not settling:
             st.target = self.best_cell(pos)  # follow the FAPs while they fly
-            st.window.clear()
-            st.at_target_s = 0.0
-        if rest and not st.planned:
+        elif not st.planned:
             st.planned = True
+            st.target = self.best_cell(self.final_m)
             if cfg.plan:
-                self._plan_route(time_s, sp, pos)  # from the setpoint's cell: same every flight
+                self._plan_route(time_s, sp)  # from the setpoint's cell: the same every flight
         if st.dip is not None:
             dip = st.dip
             if sp == dip.point and math.dist(fgw, dip.point) <= 2 * cfg.hover_tolerance_m:
@@ -325,38 +356,46 @@ class RelockController:
                         st.window.clear()
             if st.dip is not None:
                 return grid_action_towards(sp, st.dip.point, self.step_m)
-        at = sp == st.target and math.dist(fgw, st.target) <= cfg.hover_tolerance_m
-        if at and rest:
+        at = settling and sp == st.target
+        at = at and math.dist(fgw, st.target) <= cfg.hover_tolerance_m
+        judgeable = tuple(
+            i for i, p in enumerate(self.peers) if self.at_rest(p, time_s, pos)
+        ) if at else ()
+        if judgeable != st.judged:
+            st.judged = judgeable
+            st.window.clear()
+            st.at_target_s = 0.0
+        if judgeable:
+            for i in judgeable:
+                st.first_judge_s.setdefault(i, time_s + cfg.patience_s)
             st.at_target_s += self.dt_s
             if st.at_target_s > cfg.settle_s and link_mbps is not None:
                 st.window.append(np.asarray(link_mbps, float))
             while len(st.window) * self.dt_s > cfg.window_s + 1e-9:
                 st.window.popleft()
-            if len(st.window) * self.dt_s >= cfg.window_s - 1e-9 and time_s >= st.next_judge_s:
-                self._judge(time_s, pos)
+            due = [i for i in judgeable if time_s >= st.first_judge_s[i]]
+            full = len(st.window) * self.dt_s >= cfg.window_s - 1e-9
+            if due and full and time_s >= st.next_judge_s:
+                self._judge(time_s, due)
                 if st.dip is not None:
                     return grid_action_towards(sp, st.dip.point, self.step_m)
-        else:
-            st.at_target_s = 0.0
-            st.window.clear()
         return grid_action_towards(sp, st.target, self.step_m)
 
     # --- step 1: the plan ----------------------------------------------------------------
-    def _plan_route(
-        self, time_s: float, fgw: Sequence[float], pos: Mapping[str, np.ndarray]
-    ) -> None:
-        """Once the FAPs rest: screen a few open-loop routes link-only on the radio model and
-        fly the best. Straight to each of the best cells, or through a dip towards one peer
-        first: links that arrive by flight may land a rate low, and a route through a dip can
-        avoid it. Closed loop takes over on arrival."""
+    def _plan_route(self, time_s: float, fgw: Sequence[float]) -> None:
+        """Step 1's plan, the FAPs where they will rest: screen a few open-loop routes link-only
+        on the radio model and fly the best. Straight to each of the best cells, or through a
+        dip towards one peer first: links that arrive by flight may land a rate low, and a route
+        through a dip can avoid it. Closed loop takes over on arrival."""
         cfg, st = self.settings, self._st
+        pos = self.final_m
         routes = []
         for cell in self._ranked_cells(pos)[: cfg.plan_targets]:
             tgt = (float(cell[0]), float(cell[1]))
             routes.append([tgt])
             expected = self._levels_at(np.asarray(tgt)[None, :], pos)[0]
             for i in range(len(self.peers)):
-                point = self._dip_point(i, expected, expected, pos, tgt, set())
+                point, _shallow = self._dip_point(i, expected, expected, tgt)
                 if math.dist(point, tgt) > self.step_m:
                     routes.append([point, tgt])
         scores = [self._screen(fgw, route, pos) for route in routes]
@@ -417,31 +456,39 @@ class RelockController:
         return self.prior.screens[key]
 
     # --- steps 2-5: judge and dip --------------------------------------------------------
-    def _judge(self, time_s: float, pos: Mapping[str, np.ndarray]) -> None:
+    def _judge(self, time_s: float, due: Sequence[int]) -> None:
+        """Steps 2-5 for the links in ``due`` (the others count at their settled levels)."""
         cfg, st = self.settings, self._st
         measured = np.mean(st.window, axis=0)
         st.window.clear()
-        target = np.asarray(st.target, float)
-        expected = self._levels_at(target[None, :], pos)[0]
-        low = measured < cfg.lock_fraction * expected
+        st.at_target_s = 0.0
+        expected = self._levels_at(np.asarray(st.target, float)[None, :], self.final_m)[0]
+        seen = expected.copy()  # links not judged yet count as settled
+        seen[list(due)] = measured[list(due)]
+        low = seen < cfg.lock_fraction * expected
         locked = np.flatnonzero(low)
         event = {
             "t_s": round(time_s, 3),
             "event": "judge",
+            "judged": list(due),
             "measured_mbps": measured.round(2).tolist(),
             "settled_mbps": expected.round(2).tolist(),
             "locked": locked.tolist(),
         }
         last, st.last_dip = st.last_dip, None
         if last is not None and last.before is not None:
-            # learn from the dip just flown: which links that were fine did it knock down?
+            # learn from the dip just flown: did it knock a fine link down, and how far past its
+            # band edge had it taken that link?
             was_ok = last.before >= cfg.lock_fraction * expected
+            past = self._past_edge(np.asarray(last.point, float)[None, :], expected)[0]
             for j in np.flatnonzero(was_ok & low):
-                if j != last.link:
-                    st.collateral.setdefault(last.link, set()).add(int(j))
+                if j != last.link and past[j] > 0:
+                    st.knock_m = min(st.knock_m, float(past[j]) - 1.0)  # less than that far
+                    event["knocked"] = {"link": int(j), "past_band_edge_m": round(float(past[j]), 1)}
             st.fails = st.fails + 1 if low[last.link] else 0
-        now = float(self.objective(measured))
-        lifted = measured.copy()
+            st.shallow_fails = st.shallow_fails + 1 if low[last.link] and last.shallow else 0
+        now = float(self.objective(seen))
+        lifted = seen.copy()
         lifted[locked] = expected[locked]
         if locked.size == 0 or float(self.objective(lifted)) < (1.0 + cfg.min_gain) * now:
             st.next_judge_s = time_s + cfg.recheck_s
@@ -449,64 +496,69 @@ class RelockController:
             return
 
         def lift_alone(i: int) -> tuple[float, float]:
-            one = measured.copy()
+            one = seen.copy()
             one[i] = expected[i]
-            return (float(self.objective(one)), -float(measured[i] / expected[i]))
+            return (float(self.objective(one)), -float(seen[i] / expected[i]))
 
         link = max(locked.tolist(), key=lift_alone)
-        point = self._dip_point(
-            link, measured, expected, pos, st.target, st.collateral.get(link, set())
-        )
-        st.dip = _Dip(link=link, point=point, before=measured)
+        point, shallow = self._dip_point(link, seen, expected, st.target)
+        st.dip = _Dip(link=link, point=point, before=seen, shallow=shallow)
         wait = 0.0
         if st.fails >= cfg.backoff_after:
             wait = cfg.backoff_s * 2 ** (st.fails - cfg.backoff_after)
         st.next_judge_s = time_s + wait
         self.events.append({**event, "decision": "dip", "link": link, "dip_m": list(point)})
 
+    def _past_edge(self, points: np.ndarray, expected: np.ndarray) -> np.ndarray:
+        """How far past the far edge of its band at the target each link is with the FGW at
+        each point (negative: inside it), shape (points, links)."""
+        target = np.asarray(self._st.target, float)
+        out = []
+        for i, p in enumerate(self.peers):
+            peer = self.final_m[p]
+            edge = self.prior.band_edge(i, float(np.linalg.norm(target - peer)))
+            out.append(np.linalg.norm(points - peer, axis=-1) - edge)
+        return np.stack(out, axis=-1)
+
     def _dip_point(
         self,
         link: int,
         measured: np.ndarray,
         expected: np.ndarray,
-        pos: Mapping[str, np.ndarray],
         target: tuple[float, float],
-        knocked: set,
-    ) -> tuple[float, float]:
-        """Step 4: where to dip for ``link``: deep enough, and sparing the other links that are
-        fine where another path allows (``knocked``: links this link's dips knocked before)."""
-        cfg = self.settings
-        levels = self._levels_at(self.cells, pos)  # (cells, links)
-        ratio = levels[:, link] / max(float(expected[link]), 1e-9)
-        deep = ratio >= cfg.dip_factor
-        if not deep.any():
-            deep = ratio >= ratio.max() - 1e-9
-        fine = [
-            j
-            for j in range(len(self.peers))
-            if j != link and measured[j] >= cfg.lock_fraction * expected[j]
-        ]
-        # would a fine link, landing on its settled level at the cell, lower the objective?
-        base = measured.copy()
-        base[link] = expected[link]
-        base_obj = float(self.objective(base))
-        harm = np.zeros(len(self.cells))
-        for j in fine:
-            trial = np.repeat(base[None, :], len(self.cells), axis=0)
-            trial[:, j] = np.minimum(levels[:, j], base[j])
-            harm = np.maximum(harm, base_obj - self.objective(trial))
-        safe = harm <= 1e-9
+    ) -> tuple[tuple[float, float], bool]:
+        """Step 4: where to dip for ``link`` from ``target``: deep enough, taking no fine link
+        further past its band edge than the limit where another cell allows; and whether it is
+        a shallower dip for that reason."""
+        cfg, st = self.settings, self._st
+        saved, st.target = st.target, target
+        try:
+            levels = self._levels_at(self.cells, self.final_m)  # (cells, links)
+            ratio = levels[:, link] / max(float(expected[link]), 1e-9)
+            deep = ratio >= cfg.dip_factor
+            if not deep.any():
+                deep = ratio >= ratio.max() - 1e-9
+            fine = [
+                j
+                for j in range(len(self.peers))
+                if j != link and measured[j] >= cfg.lock_fraction * expected[j]
+            ]
+            past = self._past_edge(self.cells, expected)[:, fine].max(axis=1, initial=-math.inf)
+        finally:
+            st.target = saved
+        safe = past <= st.knock_m
         travel = np.linalg.norm(self.cells - np.asarray(target), axis=1)
+        shallow = safe & (ratio >= cfg.min_dip_ratio)
         if (deep & safe).any():
             cand = np.flatnonzero(deep & safe)
-            k = cand[np.argmin(travel[cand])]
-        elif knocked & set(fine) and (safe & (ratio >= cfg.min_dip_ratio)).any():
-            cand = np.flatnonzero(safe & (ratio >= cfg.min_dip_ratio))
-            k = cand[np.lexsort((travel[cand], -ratio[cand]))[0]]
+            k, is_shallow = cand[np.argmin(travel[cand])], False
+        elif shallow.any() and st.shallow_fails < cfg.escalate_after:
+            cand = np.flatnonzero(shallow)
+            k, is_shallow = cand[np.lexsort((travel[cand], -ratio[cand]))[0]], True
         else:
             cand = np.flatnonzero(deep)
-            k = cand[np.lexsort((travel[cand], harm[cand]))[0]]
-        return (float(self.cells[k, 0]), float(self.cells[k, 1]))
+            k, is_shallow = cand[np.lexsort((travel[cand], past[cand]))[0]], False
+        return (float(self.cells[k, 0]), float(self.cells[k, 1])), is_shallow
 
 
 def relock_controller(

@@ -44,7 +44,8 @@ def two_link(faps: list[list[float]] | None = None, mode: str = "per_link"):
 
 def controller(scenario, **settings) -> RelockController:
     prior = SettledPrior([D] * len(scenario.links), [CURVE] * len(scenario.links))
-    return RelockController(scenario, prior, RelockSettings(plan=False, **settings))
+    settings = {"plan": False, "patience_s": 0.0, **settings}
+    return RelockController(scenario, prior, RelockSettings(**settings))
 
 
 class Flight:
@@ -165,14 +166,15 @@ def test_bad_settings_and_priors_name_the_parameter():
         RelockController(two_link(), SettledPrior([D], [CURVE]))
 
 
-def test_after_a_dip_knocked_another_link_down_the_next_one_spares_it():
-    """Peers on opposite sides: every deep dip towards one takes the other out of its band.
-    Once a dip has knocked the other link down, the next dip for that link is the deepest one
-    that keeps the other link in its band."""
+def test_after_a_dip_knocked_another_link_down_the_next_ones_spare_it():
+    """Peers on opposite sides, every deep dip towards one takes the other just past its band
+    edge (within the default margin). The first one knocks the other link down; the next dips
+    are the deepest that keep the other link in its band, until ``escalate_after`` of them failed
+    in a row: then a deep one again."""
     curve = staircase([250, 350, 500, 750], [34.0, 25.0, 17.0, 11.3, 5.5])
     s = two_link([[800.0, 500.0]])
     prior = SettledPrior([D, D], [curve, curve])
-    ctrl = RelockController(s, prior, RelockSettings(plan=False))
+    ctrl = RelockController(s, prior, RelockSettings(plan=False, patience_s=0.0))
     flight = Flight(ctrl, start=(400.0, 500.0))
     peers = [np.array([0.0, 500.0]), np.array([800.0, 500.0])]
     low = [True, False]  # the Backhaul link landed low; the FAP link is fine
@@ -191,12 +193,17 @@ def test_after_a_dip_knocked_another_link_down_the_next_one_spares_it():
 
     flight.run(400, feed)
     dips = [e for e in ctrl.events if e.get("decision") == "dip"]
-    assert [d["link"] for d in dips[:2]] == [0, 1]  # each deep dip knocked the other down
-    later = [d for d in dips[2:]]
-    assert later, "it kept trying"
-    for d in later:
+    first = dips[0]
+    assert first["link"] == 0 and np.hypot(*np.subtract(first["dip_m"], peers[1])) == 550
+    knocked = [e["knocked"] for e in ctrl.events if "knocked" in e]
+    assert knocked[0] == {"link": 1, "past_band_edge_m": 50.0}
+    spared = dips[1 : 1 + RelockSettings().escalate_after]
+    assert len(spared) == RelockSettings().escalate_after
+    for d in spared:
         x, y = d["dip_m"]
         other = peers[1 - d["link"]]
         assert np.hypot(x - other[0], y - other[1]) <= 500  # the other link stays in its band
         own = peers[d["link"]]
         assert np.hypot(x - own[0], y - own[1]) <= 350  # and it still climbs a band
+    deep = dips[1 + RelockSettings().escalate_after]  # both failed here: escalate
+    assert np.hypot(*np.subtract(deep["dip_m"], peers[deep["link"]])) <= 250
