@@ -484,7 +484,8 @@ class RelockController:
             for j in np.flatnonzero(was_ok & low):
                 if j != last.link and past[j] > 0:
                     st.knock_m = min(st.knock_m, float(past[j]) - 1.0)  # less than that far
-                    event["knocked"] = {"link": int(j), "past_band_edge_m": round(float(past[j]), 1)}
+                    event["knocked"] = {
+                        "link": int(j), "past_band_edge_m": round(float(past[j]), 1)}
             st.fails = st.fails + 1 if low[last.link] else 0
             st.shallow_fails = st.shallow_fails + 1 if low[last.link] and last.shallow else 0
         now = float(self.objective(seen))
