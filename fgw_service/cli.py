@@ -12,27 +12,21 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
 
 import yaml
 
 from fgw_service import __version__
+from fgw_service.cliargs import (
+    EXIT_USAGE,
+    Parser,
+    UsageError,
+    non_negative_int,
+    out_dir,
+    positive_int,
+)
 from fgw_service.config import ConfigError, Scenario, load_scenario
 
 PROG = "fgw-service"
-EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """Bad input from the command line: printed as one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line (no usage dump) with exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
-
 
 # --- check ------------------------------------------------------------------------------------
 def describe_scenario(scenario: Scenario) -> str:
@@ -85,25 +79,6 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
 
 
 # --- train, evaluate, sweep ------------------------------------------------------------------
-def _int_at_least(low: int) -> Callable[[str], int]:
-    """An argparse type: an integer >= ``low``, else a one-line error naming the value."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
-        return value
-
-    return parse
-
-
-_positive_int = _int_at_least(1)
-_non_negative_int = _int_at_least(0)
-
-
 def _cmd_train(args: argparse.Namespace) -> int:
     from fgw_service.policy.train import train
 
@@ -135,9 +110,9 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--timesteps", type=_positive_int, help="total env steps (config's default)")
-    p.add_argument("--seed", type=_non_negative_int, help="training seed (config's default)")
-    p.add_argument("--n-envs", type=_positive_int, help="parallel envs (config's default)")
+    p.add_argument("--timesteps", type=positive_int, help="total env steps (config's default)")
+    p.add_argument("--seed", type=non_negative_int, help="training seed (config's default)")
+    p.add_argument("--n-envs", type=positive_int, help="parallel envs (config's default)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's newest checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--command-line", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
@@ -148,13 +123,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
+    from fgw_service.progress import Bar, Progress
 
     scenario = load_scenario(args.config)
     model, path = None, None
     if not args.no_policy:
         path = args.policy or shipped_policy(scenario.name)
-        model = load_policy(path)
-    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+        model = load_policy(path, scenario)
+    say = Progress() if args.quiet else Bar()
     metrics = evaluate(
         scenario,
         args.out,
@@ -184,8 +160,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(
             f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
             f"({last / oracle_min:.0%} of oracle{of_flown}), "
-            f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
-            f"flew {m['distance_flown_m']:.0f} m"
+            + ("never reached 90 % of oracle, " if t90 is None
+               else f"reached 90 % of oracle after {t90:.0f} s, ")
+            + f"flew {m['distance_flown_m']:.0f} m"
         )
     print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
     return 0
@@ -199,10 +176,14 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         "scenario's baselines under the same seeds; write metrics.json and PNG figures to DIR.",
     )
     p.add_argument("config", help="scenario YAML file")
-    p.add_argument("--policy", metavar="MODEL", help="a model.zip from fgw-service train")
+    p.add_argument(
+        "--policy",
+        metavar="MODEL",
+        help="a model.zip from fgw-service train (default: the scenario's shipped policy)",
+    )
     p.add_argument("--no-policy", action="store_true", help="evaluate the baselines only")
-    p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
+    p.add_argument("--episodes", type=positive_int, default=1, help="episodes per method")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="first evaluation seed")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--no-flown-oracle",
@@ -210,14 +191,15 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
         "included; adds a screen and a few env episodes per evaluation seed)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.set_defaults(func=_cmd_evaluate)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fgw_service.policy.sweep import run_sweep
 
-    result = run_sweep(load_scenario(args.config), args.out, seed=args.seed)
+    scenario = load_scenario(args.config)
+    result = run_sweep(scenario, args.out, seed=args.seed)
     print(f"swept {len(result['rows'])} positions: wrote {Path(args.out)}/sweep.csv and figures")
     return 0
 
@@ -231,7 +213,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file with a 'sweep' block")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="radio seed")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="radio seed")
     p.set_defaults(func=_cmd_sweep)
 
 
@@ -260,17 +242,16 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
         description="Scenario files drawn from the distribution that the controllers and the "
         "general policy are measured on (fgw_service/policy/scenarios.py, docs/evaluation.md).",
     )
-    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser,
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=Parser,
                                required=True)
     g = actions.add_parser(
         "generate",
         help="write N valid scenario files",
         description="Draw N scenarios with a seed (same seed, same files) and write them as "
         "DIR/PREFIX-SEED-K.yaml; each one is loaded back as `check` does.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    g.add_argument("--count", type=_positive_int, default=10, help="how many scenarios")
-    g.add_argument("--seed", type=_non_negative_int, default=0, help="the draw's seed")
+    g.add_argument("--count", type=positive_int, default=10, help="how many scenarios")
+    g.add_argument("--seed", type=non_negative_int, default=0, help="the draw's seed")
     g.add_argument("--out", required=True, metavar="DIR", help="output directory")
     g.add_argument("--prefix", default="gen", help="file and scenario name prefix")
     g.add_argument("--stratified", action="store_true",
@@ -294,12 +275,12 @@ def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fgw-service`` argument parser with every subcommand that exists."""
-    parser = _Parser(
+    parser = Parser(
         prog=PROG,
         description="Rate-adaptation-aware positioning of Flying Gateway relay drones.",
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for register in _registrars():
         register(sub)
     return parser
@@ -314,6 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
+        if isinstance(getattr(args, "out", None), str):
+            out_dir(args.out)  # every --out is made, or refused in one line, before any work
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
         if os.environ.get("FGW_DEBUG"):

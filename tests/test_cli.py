@@ -1,7 +1,9 @@
-"""The ``fgw-service`` command line: help, version, check, and one-line errors with status 2."""
+"""The ``fgw-service`` command line: help (every flag explained, defaults shown), version, check,
+and one-line errors with status 2 (bad flags, configs, output directories)."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -9,7 +11,8 @@ import sys
 import pytest
 
 from fgw_service import __version__
-from fgw_service.cli import main
+from fgw_service.cli import build_parser, main
+from sitl.cli import main as sitl_main
 from tests.conftest import CONFIGS
 
 
@@ -59,3 +62,65 @@ def test_console_script_runs_without_traceback(tmp_path) -> None:
     )
     assert run.returncode == 2
     assert "Traceback" not in run.stderr and "invalid YAML" in run.stderr
+
+
+# --- help: every flag explained, every default shown, no reST markup ----------------------------
+def _parsers(parser: argparse.ArgumentParser):
+    """``parser`` and every subcommand's parser below it."""
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                yield from _parsers(sub)
+
+
+def _options(parser: argparse.ArgumentParser):
+    for action in parser._actions:
+        if action.option_strings and action.help is not argparse.SUPPRESS and not isinstance(
+            action, argparse._HelpAction | argparse._VersionAction
+        ):
+            yield action
+
+
+def test_every_flag_has_help_and_help_shows_defaults() -> None:
+    parsers = list(_parsers(build_parser()))
+    assert any(p.prog.endswith("radio curve") for p in parsers)
+    for parser in parsers:
+        text = " ".join(parser.format_help().split())
+        for action in _options(parser):
+            flag = action.option_strings[-1]
+            assert action.help, f"{parser.prog} {flag}: no help text"
+            if action.default not in (None, False):
+                assert f"default: {action.default}" in text or "default" in action.help.lower(), (
+                    f"{parser.prog} {flag}: --help does not show its default {action.default!r}"
+                )
+
+
+def test_help_has_no_restructuredtext_markup(capsys) -> None:
+    for parser in _parsers(build_parser()):
+        assert "``" not in parser.format_help(), f"{parser.prog} --help shows reST markup"
+    with pytest.raises(SystemExit):
+        sitl_main(["--help"])
+    out = capsys.readouterr().out
+    assert "--duration" in out and "``" not in out
+
+
+# --- an --out that cannot be made: one line, exit 2, before any work -------------------------------
+@pytest.mark.parametrize("command", ["sweep", "train", "evaluate", "report"])
+@pytest.mark.parametrize("where", ["under a file", "in /proc"])
+def test_an_out_that_cannot_be_created_is_one_line(command, where, tmp_path, capsys) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("x", encoding="utf-8")
+    out = str(afile / "runs" / "x") if where == "under a file" else "/proc/fgw-test/x"
+    first = {
+        "sweep": str(CONFIGS / "sweep.yaml"),
+        "train": str(CONFIGS / "asymmetric.yaml"),
+        "evaluate": str(CONFIGS / "asymmetric.yaml"),
+        "report": str(tmp_path / "flight.jsonl"),
+    }[command]
+    assert main([command, first, "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith(f"fgw-service {command}: error: --out {out}: cannot create"), err
+    if where == "under a file":
+        assert f"{afile} is a file" in err

@@ -11,8 +11,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("fgw_service", "sitl")
-#: the CLI's pair, fixed by issue 13's work; drop this once main has it
-KNOWN_CYCLES = {frozenset({"fgw_service.cli", "fgw_service.service.cli"})}
+#: cycles excused while being fixed (none: the CLI's pair shares fgw_service.cliargs instead)
+KNOWN_CYCLES: set[frozenset[str]] = set()
 
 
 def _modules() -> dict[str, Path]:

@@ -39,6 +39,8 @@ from fgw_service.policy.episode import (
 )
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
+from fgw_service.policy.train import check_policy_fits
+from fgw_service.progress import Progress, as_progress
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
 
 __all__ = [
@@ -87,18 +89,23 @@ def evaluate(
     policy_path: str | None = None,
     episodes: int = 1,
     seed: int = 0,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | Callable[[str], None] | None = None,
     flown_oracle: bool = True,
 ) -> dict[str, Any]:
     """Evaluate the policy (if given) and the scenario's baselines; write metrics and figures.
 
     With ``flown_oracle`` (default) the flown oracle is found too, under the evaluation's
-    seeds (``oracle.flown``, and ``last20s_fraction_of_flown_oracle`` per run)."""
+    seeds (``oracle.flown``, and ``last20s_fraction_of_flown_oracle`` per run). A ``model``
+    trained for other spaces than the scenario's is a ValueError before any search.
+    ``progress`` hears the searches as stages and each episode flown
+    (:mod:`fgw_service.progress`; a ``say(str)`` callback gets them as lines)."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if model is not None:
+        check_policy_fits(model, scenario, name=f"policy {policy_path or ''}".rstrip())
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    say = progress or (lambda _msg: None)
+    say = as_progress(progress)
     say("oracle: searching the grid")
     best: OracleResult = oracle(scenario, seed=seed)
     target = TO_ORACLE_FRACTION * best.min_throughput_mbps
@@ -115,11 +122,12 @@ def evaluate(
     for name in scenario_baselines(scenario):
         methods[name] = baseline_controller(Baseline(name, scenario))
     runs: dict[str, list[dict[str, Any]]] = {}
+    say.start(len(methods) * episodes, "episodes", label="evaluate")
     for method, controller in methods.items():
         runs[method] = []
         for k in range(episodes):
-            say(f"{method}: episode {k + 1}/{episodes}")
             run = run_episode(scenario, controller, seed=seed + k)
+            say.advance(note=f"{method} {k + 1}/{episodes}")
             run["seconds_to_90pct_oracle"] = seconds_to_fraction(
                 run["min_throughput_mbps"], run["time_s"], target
             )
@@ -135,6 +143,7 @@ def evaluate(
                     else math.nan
                 )
             runs[method].append(run)
+    say.close()
     summary = {
         method: {
             "last20s_min_throughput_mbps": float(

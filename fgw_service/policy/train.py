@@ -37,7 +37,7 @@ from fgw_service import __version__
 from fgw_service.atomic import atomic_save, atomic_write_text
 from fgw_service.config import Scenario
 
-__all__ = ["TrainResult", "train", "validate", "load_policy"]
+__all__ = ["TrainResult", "check_policy_fits", "train", "validate", "load_policy"]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
 
@@ -258,14 +258,40 @@ def _load_dqn(path: str | Path, env=None):
         return DQN.load(path, env=env, device="cpu")
 
 
-def load_policy(path: str | Path):
-    """Load a trained DQN for inference on the CPU; ValueError naming the path if it cannot."""
+def check_policy_fits(model, scenario: Scenario, name: str = "policy") -> None:
+    """ValueError in one line when ``model`` observes or acts in spaces other than the ones
+    ``scenario``'s env has (a policy trained on another scenario), before any flight or search."""
+    from fgw_service.policy.actions import Action
+    from fgw_service.policy.observation import ObservationBuilder
+
+    builder = ObservationBuilder.for_scenario(scenario)
+    shape = getattr(getattr(model, "observation_space", None), "shape", None)
+    if shape is not None and tuple(shape) != (builder.size,):
+        raise ValueError(
+            f"{name}: it observes vectors of shape {tuple(shape)}, scenario {scenario.name!r} "
+            f"gives {builder.size} values ({', '.join(builder.names)}): a policy trained on "
+            "another scenario?"
+        )
+    n = getattr(getattr(model, "action_space", None), "n", None)
+    if n is not None and int(n) != len(Action):
+        raise ValueError(
+            f"{name}: it chooses among {int(n)} actions, scenario {scenario.name!r}'s env has "
+            f"{len(Action)} ({', '.join(a.name for a in Action)})"
+        )
+
+
+def load_policy(path: str | Path, scenario: Scenario | None = None):
+    """Load a trained DQN for inference on the CPU; ValueError naming the path if it cannot,
+    or, given ``scenario``, if the policy does not fit its spaces (:func:`check_policy_fits`)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"policy {path}: no such file")
     try:
-        return _load_dqn(path)
+        model = _load_dqn(path)
     except Exception as exc:  # a corrupt or foreign zip: say so, in one line
         raise ValueError(
             f"policy {path}: cannot load a DQN model ({type(exc).__name__}: {exc})"
         ) from None
+    if scenario is not None:
+        check_policy_fits(model, scenario, name=f"policy {path}")
+    return model

@@ -42,16 +42,20 @@ def _add_link_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-rssi-dbm", type=_min_rssi, default=d.PREAMBLE_MIN_RSSI_DBM,
                    help="preamble-detection RSSI floor, dBm, or 'none' to disable preamble "
                         "detection (ns-3 ThresholdPreambleDetectionModel default -82)")
-    p.add_argument("--rate-manager", choices=RATE_MANAGERS, default="minstrel-ht")
-    p.add_argument("--error-model", choices=ERROR_MODELS, default="table")
+    p.add_argument("--rate-manager", choices=RATE_MANAGERS, default="minstrel-ht",
+                   help="rate adaptation: ns-3's Minstrel-HT, the ideal manager (best MCS for "
+                        "the SNR) or a constant MCS")
+    p.add_argument("--error-model", choices=ERROR_MODELS, default="table",
+                   help="frame error model: ns-3's TableBasedErrorRateModel or "
+                        "YansErrorRateModel")
     p.add_argument("--constant-mcs", type=int, default=7,
-                   help="MCS of the constant rate manager (default 7)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+                   help="MCS of the constant rate manager")
+    p.add_argument("--seed", type=int, default=1, help="random seed of the link")
     p.add_argument("--offered-load-mbps", type=float, default=d.OFFERED_LOAD_MBPS,
-                   help="UDP load offered, Mbit/s (default 70)")
+                   help="UDP load offered, Mbit/s")
     p.add_argument("--packet-bytes", type=int, default=d.PACKET_BYTES,
-                   help="UDP payload per packet, bytes (default 1400)")
-    p.add_argument("--format", choices=("csv", "json"), default="csv")
+                   help="UDP payload per packet, bytes")
+    p.add_argument("--format", choices=("csv", "json"), default="csv", help="output format")
 
 
 def _params(args: argparse.Namespace) -> LinkParams:
@@ -114,23 +118,23 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     c = sub.add_parser("curve", help="static throughput per distance",
                        description="Per distance (a fresh link each), the SNR and the mean, min "
                                    "and max per-second throughput over the measured seconds.")
-    c.add_argument("--from-m", type=float, default=25.0)
-    c.add_argument("--to-m", type=float, default=1600.0)
-    c.add_argument("--step-m", type=float, default=25.0)
-    c.add_argument("--seconds", type=int, default=10, help="measured 1-s bins (default 10)")
+    c.add_argument("--from-m", type=float, default=25.0, help="first distance, m")
+    c.add_argument("--to-m", type=float, default=1600.0, help="last distance, m (included)")
+    c.add_argument("--step-m", type=float, default=25.0, help="distance step, m")
+    c.add_argument("--seconds", type=int, default=10, help="measured 1-s bins")
     c.add_argument("--warmup-s", type=int, default=2,
-                   help="seconds simulated before measuring (default 2, as the ns-3 harness)")
+                   help="seconds simulated before measuring (as the ns-3 harness)")
     _add_link_flags(c)
     c.set_defaults(func=_run_curve)
 
     s = sub.add_parser("step", help="throughput per bin around a distance step",
                        description="A link at --from-m until --at-s, then at --to-m; prints the "
                                    "throughput per --bin-s bin.")
-    s.add_argument("--from-m", type=float, required=True)
-    s.add_argument("--to-m", type=float, required=True)
-    s.add_argument("--at-s", type=float, required=True)
-    s.add_argument("--seconds", type=float, required=True)
-    s.add_argument("--bin-s", type=float, default=0.1)
+    s.add_argument("--from-m", type=float, required=True, help="distance before the step, m")
+    s.add_argument("--to-m", type=float, required=True, help="distance after the step, m")
+    s.add_argument("--at-s", type=float, required=True, help="time of the step, s")
+    s.add_argument("--seconds", type=float, required=True, help="simulated time in all, s")
+    s.add_argument("--bin-s", type=float, default=0.1, help="width of a throughput bin, s")
     _add_link_flags(s)
     s.set_defaults(func=_run_step)
     return radio

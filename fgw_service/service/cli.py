@@ -3,21 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import math
-import sys
 from pathlib import Path
 
+from fgw_service.cliargs import positive_float as _positive_float
+
 __all__ = ["register"]
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -178,8 +168,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no live view")
     p.set_defaults(func=_cmd_demo)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    from fgw_service.cli import main
-
-    sys.exit(main())
