@@ -159,6 +159,8 @@ class PositioningEnv(gym.Env):
             "fap_throughputs_mbps": result.fap_throughputs_mbps,
             "fgw_flown_m": flown_m,
             "paper_reward": paper_reward,
+            # the flown path sampled for the links, (samples, vehicles, 3): what they saw
+            "path_m": result.path_m,
         }
         return obs, reward, False, truncated, info
 

@@ -18,6 +18,7 @@ from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
 from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.flights import flight_record
 
 __all__ = ["LAST_S", "Controller", "baseline_controller", "policy_controller", "run_episode"]
 
@@ -48,8 +49,14 @@ def baseline_controller(baseline: Baseline) -> Controller:
     return act
 
 
-def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[str, Any]:
-    """Fly one evaluation episode (fixed start) and record it second by second."""
+def run_episode(
+    scenario: Scenario, controller: Controller, seed: int, record_flight: bool = False
+) -> dict[str, Any]:
+    """Fly one evaluation episode (fixed start) and record it second by second.
+
+    With ``record_flight`` the result also holds ``"flight"``: every node's position and every
+    link's distance at each of the World's samples (:func:`~fgw_service.policy.flights.
+    flight_record`), what a replay in another simulator needs."""
     env = PositioningEnv(scenario, random_start=False)
     obs, info = env.reset(seed=seed)
     assert env.world is not None
@@ -58,7 +65,7 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
     topo = env.world.topology
     fgw = topo.fgw.name
     times, fgw_path, setpoints, actions, per_node = [], [], [], [], []
-    link_tput, snrs, rewards = [], [], []
+    link_tput, snrs, rewards, paths = [], [], [], []
     flown = 0.0
     done = False
     while not done:
@@ -74,6 +81,8 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
         link_tput.append(info["link_throughputs_mbps"])
         snrs.append(info["receiver_snrs_db"])
         rewards.append(info["paper_reward"])
+        if record_flight:
+            paths.append(info["path_m"])
     env.close()
     nodes = list(per_node[0])
     series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
@@ -87,7 +96,7 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
         for name, p in final.items()
         if name != fgw
     }
-    return {
+    out = {
         "seed": seed,
         "final_position_m": [float(v) for v in fgw_final],
         "final_distances_m": distances,
@@ -104,3 +113,6 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
         "receiver_snrs_db": snrs,
         "rewards": rewards,
     }
+    if record_flight:
+        out["flight"] = flight_record(topo, paths)
+    return out

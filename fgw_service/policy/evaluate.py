@@ -4,7 +4,8 @@
 ``docs/evaluation.md``) and PNG figures: ``trajectories.png`` (every method's FGW path on the
 venue with the nodes, the oracle cell and the flown oracle's cell) and
 ``throughput_<method>.png`` (each balanced node's throughput per second), as the paper's
-Figs. 5-7.
+Figs. 5-7, and ``flights.json.gz`` (:mod:`fgw_service.policy.flights`: every node's position
+and every link's distance at each of the World's samples, for ``fgw-service replay``).
 
 Two references: the (fresh) oracle, every link settled from scratch at the best cell, the upper
 bound and the headline; and the flown oracle
@@ -37,6 +38,7 @@ from fgw_service.policy.episode import (
     policy_controller,
     run_episode,
 )
+from fgw_service.policy.flights import write_flights
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
@@ -115,11 +117,13 @@ def evaluate(
     for name in scenario_baselines(scenario):
         methods[name] = baseline_controller(Baseline(name, scenario))
     runs: dict[str, list[dict[str, Any]]] = {}
+    flights: dict[str, list[dict[str, Any]]] = {}  # what each link saw: flights.json.gz
     for method, controller in methods.items():
         runs[method] = []
         for k in range(episodes):
             say(f"{method}: episode {k + 1}/{episodes}")
-            run = run_episode(scenario, controller, seed=seed + k)
+            run = run_episode(scenario, controller, seed=seed + k, record_flight=True)
+            flights.setdefault(method, []).append({"seed": seed + k, **run.pop("flight")})
             run["seconds_to_90pct_oracle"] = seconds_to_fraction(
                 run["min_throughput_mbps"], run["time_s"], target
             )
@@ -156,6 +160,7 @@ def evaluate(
     }
     if flown is not None:
         metrics["oracle"]["flown"] = {**flown.as_dict(), "wall_s": flown_wall_s}
+    write_flights(out, scenario, flights)
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1) + "\n")
     _figures(scenario, out, best, runs, flown)
     return metrics
