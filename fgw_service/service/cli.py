@@ -24,8 +24,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from fgw_service.config import load_scenario
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
-    from fgw_service.service.run import endpoints_for, run_service, signing_key_for
+    from fgw_service.service.record import check_record_free
+    from fgw_service.service.run import RECORD_NAME, endpoints_for, run_service, signing_key_for
 
+    check_record_free(Path(args.log) / RECORD_NAME, args.append)  # before loading anything
     scenario = load_scenario(args.config)
     endpoints = endpoints_for(scenario, args.fgw, args.fap)  # bad URLs fail before anything else
     signing_key_for(scenario)
@@ -49,19 +51,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         duration_s=args.duration,
         verbose=args.verbose,
+        append=args.append,
     )
     print(
         f"fgw-service run: {result['reason']}; {result['decisions']} decisions, "
-        f"{result['refusals']} refused setpoints; record {result['record']}",
+        f"{result['refusals']} refused setpoints; record {result['record']} "
+        f"(run {result['run']})",
         flush=True,
     )
     return 1 if result["decisions"] == 0 and result["reason"].startswith("no heartbeat") else 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from fgw_service.service.report import draw_figures, load_flight, summarize, write_json
+    from fgw_service.service.report import (
+        describe_runs,
+        draw_figures,
+        load_flight,
+        summarize,
+        write_json,
+    )
 
-    flight = load_flight(args.log)
+    flight = load_flight(args.log, run=args.run)
+    print(f"read {describe_runs(flight)}")
     summary = summarize(flight)
     paths = draw_figures(flight, args.out)
     write_json(Path(args.out) / "summary.json", summary)
@@ -123,6 +134,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--log", metavar="DIR", default="fgw-log", help="record directory")
     p.add_argument(
+        "--append",
+        action="store_true",
+        help="add this run to an existing LOG/flight.jsonl under its own run id (default: "
+        "refuse a record that already holds a run)",
+    )
+    p.add_argument(
         "--duration",
         type=_positive_float,
         metavar="S",
@@ -140,6 +157,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("log", metavar="LOG", help="flight.jsonl or its directory")
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    p.add_argument(
+        "--run",
+        metavar="ID",
+        help="which run of a record holding several (its id, or N for the N-th; default: the "
+        "last)",
+    )
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser(

@@ -207,21 +207,7 @@ class Service:
             None if duration_s is None else math.ceil(duration_s / self.interval_s - 1e-9)
         )
         self._warm_up_policy()
-        self.record.write(
-            "start",
-            durable=True,
-            scenario=self.scenario.name,
-            vehicles=self.names,
-            endpoints=[link.url for link in self.links],
-            metrics=self.metrics.name,
-            interval_s=self.interval_s,
-            altitude_m=self.altitude_m,
-            service=self.scenario.service.model_dump(mode="json"),
-            venue=[self.scenario.venue.width_m, self.scenario.venue.height_m],
-            backhaul_m=self.backhaul_m.tolist(),
-            links=[[link.source, link.sink] for link in self.topology.links],
-            balanced_nodes=self.topology.balanced_nodes,
-        )
+        self.record_start()
         for link in self.links:
             self._open(link)
         self._connect_deadline = self._clock() + self.cfg.connect_timeout_s
@@ -245,6 +231,25 @@ class Service:
         finally:
             self._shutdown(reason)
         return reason
+
+    def record_start(self) -> None:
+        """The record's ``start`` line: what this run flies, with what, under which settings."""
+        self.record.write(
+            "start",
+            durable=True,
+            scenario=self.scenario.name,
+            vehicles=self.names,
+            endpoints=[link.url for link in self.links],
+            metrics=self.metrics.name,
+            interval_s=self.interval_s,
+            altitude_m=self.altitude_m,
+            service=self.scenario.service.model_dump(mode="json"),
+            venue=[self.scenario.venue.width_m, self.scenario.venue.height_m],
+            backhaul_m=self.backhaul_m.tolist(),
+            links=[[link.source, link.sink] for link in self.topology.links],
+            balanced_nodes=self.topology.balanced_nodes,
+            started_unix_s=round(time.time(), 3),
+        )
 
     def step(self) -> tuple[bool, str | None]:
         """One pass of the loop: read every vehicle, then act on the phase. Returns whether

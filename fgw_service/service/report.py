@@ -11,29 +11,87 @@ from typing import Any
 import numpy as np
 
 from fgw_service.atomic import atomic_write_text
-from fgw_service.service.record import read_record
+from fgw_service.service.record import read_record, split_runs
 
-__all__ = ["load_flight", "summarize", "draw_figures", "LAST_S"]
+__all__ = ["load_flight", "describe_runs", "summarize", "draw_figures", "LAST_S"]
 
 #: The headline window: the last 20 s of the flight, as the evaluator's ``LAST_S``.
 LAST_S = 20.0
 
 
-def load_flight(path: str | Path) -> dict[str, Any]:
-    """A record split into its ``start`` line, decisions, events and ``end`` line.
+def load_flight(path: str | Path, run: str | int | None = None) -> dict[str, Any]:
+    """One run of a record, split into its ``start`` line, decisions, events and ``end`` line.
 
-    ValueError naming the file when it holds no ``start`` line (not a flight record).
+    A record may hold several runs (``fgw-service run --append``): ``run`` picks one by its id
+    or its 1-based position (default: the last). The result says which it is (``run_id``,
+    ``run_index``) and lists every run in the record (``runs``: id, decisions, end reason), so
+    that a caller can say what it read. ValueError naming the file when the chosen run holds no
+    ``start`` line (not a flight record) or ``run`` names no run.
     """
-    lines = list(read_record(path))
+    runs = split_runs(read_record(path))
+    if not runs:
+        raise ValueError(f"flight record {path}: empty (not a flight record?)")
+    index = _pick_run(path, runs, run)
+    run_id, lines = runs[index]
     start = next((x for x in lines if x.get("type") == "start"), None)
     if start is None:
-        raise ValueError(f"flight record {path}: no 'start' line (not a flight record?)")
+        raise ValueError(
+            f"flight record {path}: run {run_id!r} has no 'start' line (not a flight record?)"
+        )
     return {
         "start": start,
         "decisions": [x for x in lines if x.get("type") == "decision"],
         "events": [x for x in lines if x.get("type") == "event"],
         "end": next((x for x in reversed(lines) if x.get("type") == "end"), None),
+        "lines": lines,
+        "run_id": run_id,
+        "run_index": index + 1,
+        "runs": [
+            {
+                "run": rid,
+                "decisions": sum(1 for x in ls if x.get("type") == "decision"),
+                "end_reason": next(
+                    (x.get("reason") for x in reversed(ls) if x.get("type") == "end"), None
+                ),
+            }
+            for rid, ls in runs
+        ],
     }
+
+
+def _pick_run(path: str | Path, runs: list[tuple[str, list[Any]]], run: str | int | None) -> int:
+    if run is None:
+        return len(runs) - 1
+    ids = [rid for rid, _ in runs]
+    if isinstance(run, str) and run in ids:
+        return ids.index(run)
+    try:
+        n = int(run)
+    except (TypeError, ValueError):
+        n = None
+    if n is not None and 1 <= n <= len(runs):
+        return n - 1
+    raise ValueError(
+        f"--run: flight record {path} holds {len(runs)} run(s) ({', '.join(ids)}); "
+        f"no run {run!r}"
+    )
+
+
+def describe_runs(flight: dict[str, Any]) -> str:
+    """One line saying which run of the record was read, and which others it holds."""
+    runs = flight["runs"]
+    this = flight["run_index"]
+    if len(runs) == 1:
+        return f"run {flight['run_id']} (the record's only run)"
+    others = ", ".join(
+        f"{i} {r['run']} ({r['decisions']} decisions)"
+        for i, r in enumerate(runs, start=1)
+        if i != this
+    )
+    return (
+        f"run {this} of {len(runs)}, {flight['run_id']} ({len(flight['decisions'])} decisions); "
+        f"the record also holds {others}: --run ID or N reads another"
+    )
 
 
 def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -43,6 +101,8 @@ def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> d
     names = start["vehicles"]
     out: dict[str, Any] = {
         "scenario": start.get("scenario"),
+        "run": flight.get("run_id"),
+        "runs_in_record": len(flight.get("runs", [])) or 1,
         "metrics_source": start.get("metrics"),
         "decisions": len(decisions),
         "refusals": sum(1 for e in flight["events"] if e.get("event") == "refused"),

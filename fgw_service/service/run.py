@@ -18,7 +18,7 @@ from fgw_service.flight.frames import GeoFrame
 from fgw_service.service.daemon import Service
 from fgw_service.service.live import LiveView
 from fgw_service.service.mavlink import VehicleLink, parse_endpoint, signing_key_from_text
-from fgw_service.service.record import FlightRecord
+from fgw_service.service.record import FlightRecord, check_record_free
 from fgw_service.topology import Topology
 
 __all__ = [
@@ -110,8 +110,10 @@ def build_service(
     metrics: str | None = None,
     quiet: bool = False,
     stream: TextIO | None = None,
+    append: bool = False,
 ) -> Service:
-    """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``) and live view."""
+    """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``, refused when it
+    already holds a run unless ``append``) and live view."""
     key = signing_key_for(scenario)
     geo = GeoFrame.from_home(scenario.venue.home)
     names = [n.name for n in Topology.from_scenario(scenario).uavs]
@@ -120,7 +122,7 @@ def build_service(
             f"endpoints: need {len(names)} (the FGW, then each FAP), got {len(endpoints)}"
         )
     links = [VehicleLink(n, u, geo, signing_key=key) for n, u in zip(names, endpoints, strict=True)]
-    record = FlightRecord(Path(log_dir) / RECORD_NAME)
+    record = FlightRecord(Path(log_dir) / RECORD_NAME, append=append)
     view = LiveView(stream=stream, quiet=quiet)
     try:
         return Service(scenario, policy, links, record, metrics=metrics, view=view)
@@ -140,7 +142,8 @@ def _one_torch_thread() -> None:
 
 
 class RunResult(dict):
-    """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, inference times."""
+    """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, ``run`` (its id in
+    the record), inference times."""
 
 
 def run_service(
@@ -154,12 +157,20 @@ def run_service(
     stream: TextIO | None = None,
     verbose: bool = False,
     handle_signals: bool = True,
+    append: bool = False,
 ) -> RunResult:
-    """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`."""
+    """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`.
+
+    ``LOG_DIR/flight.jsonl`` must not hold a run yet unless ``append`` (then this run is added
+    under its own id): a :class:`~fgw_service.service.record.RecordExistsError` otherwise,
+    before anything is written."""
     log_dir = Path(log_dir)
+    check_record_free(log_dir / RECORD_NAME, append)
     setup_logging(log_dir, verbose)
     _one_torch_thread()
-    service = build_service(scenario, policy, endpoints, log_dir, metrics, quiet, stream)
+    service = build_service(
+        scenario, policy, endpoints, log_dir, metrics, quiet, stream, append=append
+    )
     record = service.record
     previous: dict[int, Any] = {}
     if handle_signals:
@@ -181,5 +192,6 @@ def run_service(
         decisions=service.decisions,
         refusals=service.refusals,
         record=str(log_dir / RECORD_NAME),
+        run=record.run_id,
         inference_ms_max=max(ms) if ms else None,
     )

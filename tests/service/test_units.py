@@ -104,12 +104,12 @@ class ConstantPolicy:
         return self.action, None
 
 
-def _service(tmp_path: Path, action: int = 1, **service: Any):
+def _service(tmp_path: Path, action: int = 1, append: bool = False, **service: Any):
     scenario, _ = scenario_with("asymmetric", tmp_path, metrics="model", **service)
     clock = Clock()
     fgw = FakeLink("fgw", (500.0, 500.0, 40.0), clock)
     fap = FakeLink("fap", (1000.0, 1000.0, 40.0), clock)
-    record = FlightRecord(tmp_path / "flight.jsonl", clock=clock)
+    record = FlightRecord(tmp_path / "flight.jsonl", clock=clock, append=append)
     svc = Service(
         scenario, ConstantPolicy(action), [fgw, fap], record, clock=clock, sleep=lambda _s: None
     )
