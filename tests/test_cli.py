@@ -105,7 +105,7 @@ def test_help_has_no_restructuredtext_markup(capsys) -> None:
     assert "--duration" in out and "``" not in out
 
 
-# --- an --out that cannot be made: one line, exit 2, before any work -------------------------------
+# --- an --out that cannot be made: one line, exit 2, before any work ---------------------------
 @pytest.mark.parametrize("command", ["sweep", "train", "evaluate", "report"])
 @pytest.mark.parametrize("where", ["under a file", "in /proc"])
 def test_an_out_that_cannot_be_created_is_one_line(command, where, tmp_path, capsys) -> None:
