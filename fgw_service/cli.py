@@ -28,6 +28,7 @@ from fgw_service.config import ConfigError, Scenario, load_scenario
 
 PROG = "fgw-service"
 
+
 # --- check ------------------------------------------------------------------------------------
 def describe_scenario(scenario: Scenario) -> str:
     """A readable account of what a scenario describes, defaults filled in."""
@@ -160,8 +161,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(
             f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
             f"({last / oracle_min:.0%} of oracle{of_flown}), "
-            + ("never reached 90 % of oracle, " if t90 is None
-               else f"reached 90 % of oracle after {t90:.0f} s, ")
+            + (
+                "never reached 90 % of oracle, "
+                if t90 is None
+                else f"reached 90 % of oracle after {t90:.0f} s, "
+            )
             + f"flew {m['distance_flown_m']:.0f} m"
         )
     print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
@@ -217,6 +221,68 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+# --- replay --------------------------------------------------------------------------------
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from fgw_service.policy.replay import Ns3NotInstalled, replay, report_markdown
+
+    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    try:
+        rep = replay(
+            args.dir,
+            runs=args.runs,
+            jobs=args.jobs,
+            binary=args.ns3,
+            methods=args.method,
+            seeds=args.seeds,
+            progress=say,
+        )
+    except Ns3NotInstalled as exc:
+        raise UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"{PROG} replay: error: {exc}", file=sys.stderr)
+        return 1
+    print(report_markdown(rep), end="")
+    print(
+        f"wrote {Path(args.dir) / 'ns3' / 'report.json'} and report.md "
+        f"({rep['replay_wall_s']:.0f} s)"
+    )
+    return 0
+
+
+def _seed_list(text: str) -> list[int]:
+    try:
+        if "-" in text:
+            lo, hi = (int(v) for v in text.split("-"))
+            return list(range(lo, hi + 1))
+        return [int(v) for v in text.split(",")]
+    except ValueError:
+        message = f"expected seeds like 0-5 or 0,3,7, got {text!r}"
+        raise argparse.ArgumentTypeError(message) from None
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="replay an evaluation's flights in ns-3 and compare its figures with the model's",
+        description="Fly every flight of an evaluation (DIR from fgw-service evaluate, with "
+        "flights.json.gz) again in ns-3 3.44 (the harness of tools/ns3, which must be built), "
+        "with every node where it was at each sample; write DIR/ns3/report.json and report.md. "
+        "Resumable: flights already replayed are not run again.",
+    )
+    p.add_argument("dir", metavar="DIR", help="an evaluate output directory")
+    p.add_argument("--runs", type=positive_int, default=5, help="ns-3 runs per flight")
+    p.add_argument("--jobs", type=positive_int, default=1, help="ns-3 processes at a time")
+    p.add_argument("--method", action="append", help="replay only this method (repeatable)")
+    p.add_argument("--seeds", type=_seed_list, help="replay only these seeds: 0-5 or 0,3,7")
+    p.add_argument(
+        "--ns3",
+        metavar="BINARY",
+        help="the harness (default: $NS3_REFERENCE, else tools/ns3/build/ns3-reference)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_replay)
+
+
 # --- scenarios ------------------------------------------------------------------------------
 def _cmd_scenarios_generate(args: argparse.Namespace) -> int:
     from fgw_service.policy.scenarios import HELDOUT_SEED, generate
@@ -242,8 +308,7 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
         description="Scenario files drawn from the distribution that the controllers and the "
         "general policy are measured on (fgw_service/policy/scenarios.py, docs/evaluation.md).",
     )
-    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=Parser,
-                               required=True)
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=Parser, required=True)
     g = actions.add_parser(
         "generate",
         help="write N valid scenario files",
@@ -254,10 +319,16 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--seed", type=non_negative_int, default=0, help="the draw's seed")
     g.add_argument("--out", required=True, metavar="DIR", help="output directory")
     g.add_argument("--prefix", default="gen", help="file and scenario name prefix")
-    g.add_argument("--stratified", action="store_true",
-                   help="cycle through every FAP count and traffic mode instead of drawing them")
-    g.add_argument("--heldout", action="store_true",
-                   help="allow the held-out suite's seed (docs/evaluation.md)")
+    g.add_argument(
+        "--stratified",
+        action="store_true",
+        help="cycle through every FAP count and traffic mode instead of drawing them",
+    )
+    g.add_argument(
+        "--heldout",
+        action="store_true",
+        help="allow the held-out suite's seed (docs/evaluation.md)",
+    )
     g.set_defaults(func=_cmd_scenarios_generate)
 
 
@@ -268,7 +339,13 @@ def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     from fgw_service.service.cli import register as add_service
 
     return [
-        _add_check, add_radio, _add_train, _add_evaluate, _add_sweep, _add_scenarios,
+        _add_check,
+        add_radio,
+        _add_train,
+        _add_evaluate,
+        _add_replay,
+        _add_sweep,
+        _add_scenarios,
         add_service,
     ]
 

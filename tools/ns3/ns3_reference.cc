@@ -1,6 +1,6 @@
 // ns-3 reference harness for fgw-service's radio model.
 //
-// One program, eight modes (--mode=curve|step|relay|sweep|speed|facts|per|aggregation); see tools/ns3/README.md.
+// One program, nine modes (--mode=curve|step|relay|sweep|replay|speed|facts|per|aggregation); see tools/ns3/README.md.
 // It builds the link the radio model imitates: 802.11n at 2.4 GHz (channel 1, 20 MHz), ad-hoc MAC,
 // YansWifiChannel with ConstantSpeedPropagationDelay and FriisPropagationLoss, a rate manager
 // (Minstrel-HT by default), an error-rate model (TableBased by default) and a UDP constant-bit-rate
@@ -19,6 +19,7 @@
 #include "ns3/wifi-module.h"
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -26,6 +27,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -1347,6 +1349,306 @@ ModeAggregation(LinkSettings s, double warmupS, double seconds, const std::strin
     return 0;
 }
 
+/// A flight to replay (--mode=replay): every node's position at every sample, the links
+/// between them with each end's transmit power, and how traffic crosses them.
+struct Flight
+{
+    std::string traffic{"per_link"}; // per_link (one flow per link) | relayed (via link 0)
+    double dtS{0.1};
+    int nNodes{0};
+    struct Hop
+    {
+        int src;
+        int dst;
+        double srcTxDbm;
+        double dstTxDbm;
+    };
+    std::vector<Hop> links;
+    std::vector<std::vector<Vector>> samples; // [sample][node]
+};
+
+/// Reads the replay file fgw-service writes (fgw_service/ns3_replay.py, `replay_input`):
+/// `#` comments, then `traffic T`, `dt S`, `nodes N`, `links L`, L lines `link SRC DST SRC_DBM
+/// DST_DBM`, `samples K`, then K lines of N positions `x y z`.
+Flight
+ReadFlight(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in)
+    {
+        throw std::runtime_error("cannot open " + path);
+    }
+    std::stringstream clean;
+    std::string line;
+    while (std::getline(in, line))
+    {
+        if (!line.empty() && line[0] != '#')
+        {
+            clean << line << "\n";
+        }
+    }
+    Flight f;
+    std::string key;
+    int nLinks = 0;
+    int nSamples = 0;
+    auto expect = [&clean, &key](const std::string& want) {
+        if (!(clean >> key) || key != want)
+        {
+            throw std::runtime_error("expected '" + want + "', got '" + key + "'");
+        }
+    };
+    expect("traffic");
+    clean >> f.traffic;
+    expect("dt");
+    clean >> f.dtS;
+    expect("nodes");
+    clean >> f.nNodes;
+    expect("links");
+    clean >> nLinks;
+    for (int i = 0; i < nLinks; ++i)
+    {
+        expect("link");
+        Flight::Hop h{};
+        clean >> h.src >> h.dst >> h.srcTxDbm >> h.dstTxDbm;
+        if (!clean || h.src < 0 || h.dst < 0 || h.src >= f.nNodes || h.dst >= f.nNodes)
+        {
+            throw std::runtime_error("link " + std::to_string(i) + ": bad node index");
+        }
+        f.links.push_back(h);
+    }
+    expect("samples");
+    clean >> nSamples;
+    for (int k = 0; k < nSamples; ++k)
+    {
+        std::vector<Vector> at(f.nNodes);
+        for (int n = 0; n < f.nNodes; ++n)
+        {
+            clean >> at[n].x >> at[n].y >> at[n].z;
+        }
+        if (!clean)
+        {
+            throw std::runtime_error("sample " + std::to_string(k) + ": expected " +
+                                     std::to_string(3 * f.nNodes) + " numbers");
+        }
+        f.samples.push_back(at);
+    }
+    if (f.traffic != "per_link" && f.traffic != "relayed")
+    {
+        throw std::runtime_error("traffic must be per_link or relayed, not " + f.traffic);
+    }
+    if (!(f.dtS > 0) || f.links.empty() || f.samples.empty())
+    {
+        throw std::runtime_error("need dt > 0, at least one link and one sample");
+    }
+    if (f.traffic == "relayed")
+    {
+        for (size_t i = 1; i < f.links.size(); ++i)
+        {
+            if (f.links[i].src != f.links[0].dst)
+            {
+                throw std::runtime_error("relayed: every link after link 0 must start at link "
+                                         "0's sink (the FGW)");
+            }
+        }
+    }
+    return f;
+}
+
+/// Replays a flown flight: every node moves as flown (MobilityModel::SetPosition at each
+/// sample, sample k from t = k * dt), one independent YansWifiChannel per link (each end at
+/// its own transmit power), ARP pre-filled. `per_link`: one saturated UDP flow per link, its
+/// receiver's sink measured. `relayed`: one flow from link 0's source to the sink of each other
+/// link, routed through link 0's sink with IP forwarding (Ipv4GlobalRoutingHelper); link 0's
+/// throughput is what its sink received from it (MacRx, all flows), link k's is its flow's
+/// end-to-end throughput at its sink. Per run and bin: Mbit/s and the sender's mean HT MCS.
+int
+ModeReplay(const LinkSettings& s,
+           const std::string& replayFile,
+           double binS,
+           int runs,
+           uint32_t firstRun,
+           const std::string& out,
+           const std::string& cmdline)
+{
+    Flight fl;
+    try
+    {
+        fl = ReadFlight(replayFile);
+    }
+    catch (const std::exception& e)
+    {
+        std::cerr << "--replay=" << replayFile << ": " << e.what() << "\n";
+        return 2;
+    }
+    const size_t nLinks = fl.links.size();
+    const bool relayed = fl.traffic == "relayed";
+    const double total = fl.samples.size() * fl.dtS;
+    const int nBins = static_cast<int>(std::floor(total / binS + 1e-9));
+    std::ostringstream body;
+    double wallTotal = 0.0;
+    for (int r = 0; r < runs; ++r)
+    {
+        const uint32_t run = firstRun + r;
+        RngSeedManager::SetSeed(1);
+        RngSeedManager::SetRun(run);
+        RngSeedManager::ResetNextStreamIndex();
+        NodeContainer nodes;
+        nodes.Create(fl.nNodes);
+        AddMobility(nodes, fl.samples.front());
+        InternetStackHelper internet;
+        internet.Install(nodes);
+        Ipv4AddressHelper ipv4;
+        std::vector<Ipv4InterfaceContainer> ifaces;
+        std::vector<NetDeviceContainer> devs;
+        for (size_t i = 0; i < nLinks; ++i)
+        {
+            const auto& h = fl.links[i];
+            devs.push_back(MakeWifi(s, NodeContainer(nodes.Get(h.src), nodes.Get(h.dst)),
+                                    {h.srcTxDbm, h.dstTxDbm}));
+            std::string base = "10.1." + std::to_string(1 + i) + ".0";
+            ipv4.SetBase(base.c_str(), "255.255.255.0");
+            ifaces.push_back(ipv4.Assign(devs.back()));
+        }
+        if (relayed)
+        {
+            Ipv4GlobalRoutingHelper::PopulateRoutingTables();
+        }
+        NeighborCacheHelper neighbors;
+        neighbors.PopulateNeighborCache();
+        std::vector<Probe> probes(nLinks);
+        for (size_t i = 0; i < nLinks; ++i)
+        {
+            probes[i].measuring = true;
+            DynamicCast<WifiNetDevice>(devs[i].Get(0))->GetPhy()->TraceConnectWithoutContext(
+                "PhyTxPsduBegin", MakeBoundCallback(&PsduTx, &probes[i]));
+        }
+        std::vector<std::vector<double>> bins(nLinks);
+        auto fgwRx = std::make_shared<uint64_t>(0);
+        for (size_t i = 0; i < nLinks; ++i)
+        {
+            const auto& h = fl.links[i];
+            if (relayed && i == 0)
+            {
+                const uint32_t payload = s.payloadBytes;
+                DynamicCast<WifiNetDevice>(devs[0].Get(1))->GetMac()->TraceConnectWithoutContext(
+                    "MacRx",
+                    Callback<void, Ptr<const Packet>>([fgwRx, payload](Ptr<const Packet> p) {
+                        if (p->GetSize() >= payload)
+                        {
+                            *fgwRx += payload;
+                        }
+                    }));
+                SampleCounter([fgwRx]() { return *fgwRx; }, 0.0, binS, nBins, &bins[0]);
+                continue;
+            }
+            Ptr<Node> src = relayed ? nodes.Get(fl.links[0].src) : nodes.Get(h.src);
+            Ptr<PacketSink> sink = AddFlow(s, src, nodes.Get(h.dst), ifaces[i].GetAddress(1),
+                                           static_cast<uint16_t>(9 + i), 0.0, total + 1.0);
+            SampleBins(sink, 0.0, binS, nBins, &bins[i]);
+        }
+        // mean HT MCS of the data MPDUs each link's sender transmitted in each bin
+        auto mcs = std::make_shared<std::vector<std::vector<double>>>(
+            nLinks, std::vector<double>(nBins, std::nan("")));
+        auto prev = std::make_shared<std::vector<std::pair<double, double>>>(nLinks);
+        for (int b = 0; b < nBins; ++b)
+        {
+            Simulator::Schedule(Seconds((b + 1) * binS), [&probes, mcs, prev, b, nLinks]() {
+                for (size_t i = 0; i < nLinks; ++i)
+                {
+                    double weighted = 0.0;
+                    double count = 0.0;
+                    for (const auto& [m, n] : probes[i].mcsTx)
+                    {
+                        weighted += static_cast<double>(m) * n;
+                        count += n;
+                    }
+                    auto& p = (*prev)[i];
+                    if (count > p.second)
+                    {
+                        (*mcs)[i][b] = (weighted - p.first) / (count - p.second);
+                    }
+                    p = {weighted, count};
+                }
+            });
+        }
+        for (size_t k = 1; k < fl.samples.size(); ++k)
+        {
+            for (int n = 0; n < fl.nNodes; ++n)
+            {
+                const Vector& v = fl.samples[k][n];
+                const Vector& was = fl.samples[k - 1][n];
+                if (v.x != was.x || v.y != was.y || v.z != was.z)
+                {
+                    Simulator::Schedule(Seconds(k * fl.dtS), &SetPosition, nodes.Get(n), v);
+                }
+            }
+        }
+        Simulator::Stop(Seconds(nBins * binS + 1e-6));
+        auto w0 = std::chrono::steady_clock::now();
+        Simulator::Run();
+        auto w1 = std::chrono::steady_clock::now();
+        Simulator::Destroy();
+        double wall = std::chrono::duration<double>(w1 - w0).count();
+        wallTotal += wall;
+        for (int b = 0; b < nBins; ++b)
+        {
+            body << run << "," << std::fixed << std::setprecision(2) << b * binS
+                 << std::setprecision(3);
+            for (size_t i = 0; i < nLinks; ++i)
+            {
+                body << "," << bins[i][b];
+            }
+            for (size_t i = 0; i < nLinks; ++i)
+            {
+                body << ",";
+                if (!std::isnan((*mcs)[i][b]))
+                {
+                    body << (*mcs)[i][b];
+                }
+            }
+            body << "\n";
+        }
+        std::cerr << "replay run " << run << " done in " << std::fixed << std::setprecision(1)
+                  << wall
+                  << " s\n";
+    }
+    std::ofstream f(out + ".tmp");
+    WriteSettingsHeader(f, s, "replay", cmdline);
+    f << "# flight " << replayFile << ": " << fl.nNodes << " nodes moving as flown"
+      << " (MobilityModel::SetPosition, sample k at t = k * " << fl.dtS << " s), "
+      << fl.samples.size() << " samples; traffic " << fl.traffic << "; links";
+    for (size_t i = 0; i < nLinks; ++i)
+    {
+        const auto& h = fl.links[i];
+        f << " " << i << ": node " << h.src << " (" << h.srcTxDbm << " dBm) -> node " << h.dst
+          << " (" << h.dstTxDbm << " dBm);";
+    }
+    f << " one independent YansWifiChannel per link\n";
+    f << "# " << (relayed ? "relayed: one UDP flow per link k >= 1 from link 0's source through"
+                            " link 0's sink (IP forwarding), linkK_mbps = that flow at its sink;"
+                            " link0_mbps = what link 0's sink received from it (all flows)"
+                          : "per_link: one UDP flow per link, linkK_mbps at its sink")
+      << "; " << s.offeredMbps << " Mbit/s offered per flow from t = 0; bins of " << binS
+      << " s; linkK_mcs = mean HT MCS of the data MPDUs link K's sender transmitted in the bin"
+      << " (empty: none)\n";
+    f << "# " << runs << " runs (RngSeed=1, RngRun=" << firstRun << ".." << firstRun + runs - 1
+      << "), wall " << std::fixed << std::setprecision(1) << wallTotal << " s\n";
+    f << "run,t_start_s";
+    for (size_t i = 0; i < nLinks; ++i)
+    {
+        f << ",link" << i << "_mbps";
+    }
+    for (size_t i = 0; i < nLinks; ++i)
+    {
+        f << ",link" << i << "_mcs";
+    }
+    f << "\n" << body.str();
+    f.close();
+    std::rename((out + ".tmp").c_str(), out.c_str());
+    std::cerr << "wrote " << out << "\n";
+    return 0;
+}
+
 } // namespace
 
 int
@@ -1381,9 +1683,10 @@ main(int argc, char** argv)
     std::string perSizes = "32,1200,1466";
     std::string pathText;
     double pathDtS = 0.1;
+    std::string replayFile;
 
     CommandLine cmd(__FILE__);
-    cmd.AddValue("mode", "curve | step | relay | sweep | speed | facts | per | aggregation", mode);
+    cmd.AddValue("mode", "curve | step | relay | sweep | replay | speed | facts | per | aggregation", mode);
     cmd.AddValue("out", "output CSV path (curve, step, relay)", out);
     cmd.AddValue("txPowerDbm", "transmit power (TxPowerStart = TxPowerEnd), dBm", s.txPowerDbm);
     cmd.AddValue("friisFrequencyHz", "FriisPropagationLossModel Frequency, Hz", s.friisFrequencyHz);
@@ -1407,6 +1710,8 @@ main(int argc, char** argv)
     cmd.AddValue("binS", "step: bin width, s", binS);
     cmd.AddValue("path", "step: a flown distance t_s:distance_m,... instead of fromM/toM/atS", pathText);
     cmd.AddValue("pathDtS", "step: how often the path's distance is set, s", pathDtS);
+    cmd.AddValue("replay", "replay: the flight file (nodes' positions per sample, links)",
+                 replayFile);
     cmd.AddValue("distances", "speed: comma-separated distances, m", distances);
     cmd.AddValue("fgw", "relay: FGW positions x,y;x,y;...", fgw);
     cmd.AddValue("backhaul", "relay/sweep: backhaul position x,y", backhaul);
@@ -1481,6 +1786,10 @@ main(int argc, char** argv)
         return ModeSweep(s, ParseXy(backhaul), ParseXy(fap1), ParseXy(sweepStart),
                          ParseXy(sweepStep), sweepSteps, dwellS, bh, runs, run, out, cmdline);
     }
+    if (mode == "replay")
+    {
+        return ModeReplay(s, replayFile, binS, runs, run, out, cmdline);
+    }
     if (mode == "speed")
     {
         return ModeSpeed(s, ParseList(distances), seconds, run);
@@ -1497,6 +1806,6 @@ main(int argc, char** argv)
     {
         return ModeAggregation(s, warmupS, seconds, out, cmdline);
     }
-    std::cerr << "--mode must be curve, step, relay, sweep, speed, facts, per or aggregation, not " << mode << "\n";
+    std::cerr << "--mode must be curve, step, relay, sweep, replay, speed, facts, per or aggregation, not " << mode << "\n";
     return 2;
 }
