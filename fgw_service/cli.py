@@ -80,9 +80,19 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
 
 # --- train, evaluate, sweep ------------------------------------------------------------------
 def _cmd_train(args: argparse.Namespace) -> int:
-    from fgw_service.policy.train import train
+    from fgw_service.policy.train import latest_checkpoint, train
 
     scenario = load_scenario(args.config)
+    if args.resume:
+        latest = latest_checkpoint(args.out)
+        if latest is None:
+            print(
+                f"{PROG} train: --resume: {Path(args.out) / 'checkpoints'} holds no checkpoint "
+                "(step_<N>.zip); training from scratch",
+                file=sys.stderr,
+            )
+        else:
+            print(f"{PROG} train: resuming from {latest[1]} (step {latest[0]})", file=sys.stderr)
     command = ["fgw-service", *sys.argv[1:]] if args.command_line is None else args.command_line
     summary = train(
         scenario,

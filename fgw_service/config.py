@@ -544,6 +544,17 @@ def _key_path(loc: tuple[int | str, ...]) -> str:
     return out
 
 
+#: how many problems (and unknown keys) an error names before it counts the rest
+SHOWN_PROBLEMS = 4
+#: how much of a wrong value an error quotes
+SHOWN_VALUE_CHARS = 40
+
+
+def _quote(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= SHOWN_VALUE_CHARS else text[: SHOWN_VALUE_CHARS - 3] + "..."
+
+
 def _describe(error: Mapping[str, Any]) -> str:
     loc = tuple(p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-")))
     msg = error["msg"]
@@ -554,15 +565,52 @@ def _describe(error: Mapping[str, Any]) -> str:
     if error["type"] not in ("missing", "extra_forbidden") and "input" in error:
         value = error["input"]
         if not isinstance(value, dict | list):
-            msg += f" (got {value!r})"
+            msg += f" (got {_quote(value)})"
     return f"{_key_path(loc)}: {msg}" if loc else msg
+
+
+def _first_few(items: list[str], what: str) -> str:
+    """``a, b, c, d and 5 more <what>``: the first :data:`SHOWN_PROBLEMS`, the rest counted."""
+    shown = ", ".join(items[:SHOWN_PROBLEMS])
+    rest = len(items) - SHOWN_PROBLEMS
+    return shown + (f" and {rest} more {what}" if rest > 0 else "")
+
+
+def _summarize(errors: list[Mapping[str, Any]], data: Mapping[str, Any]) -> str:
+    """The problems of a validation in one line: the unknown keys named together (the first
+    few, the rest counted), other problems each, and a file that is no scenario at all said so
+    first; never the file's contents."""
+    unknown = [
+        _key_path(e["loc"]) for e in errors
+        if e["type"] in ("extra_forbidden", "unexpected_keyword_argument")
+    ]
+    others = [
+        _describe(e) for e in errors
+        if e["type"] not in ("extra_forbidden", "unexpected_keyword_argument")
+    ]
+    required = ("name", "nodes", "links")
+    if not any(k in data for k in required):
+        keys = _first_few([str(k) for k in data], "keys")
+        return (
+            f"not a scenario: none of its required keys {', '.join(required)} "
+            f"(it has {keys}; docs/config.md lists the keys)"
+        )
+    problems = list(others)
+    if len(unknown) == 1:
+        problems.append(f"{unknown[0]}: unknown key")
+    elif unknown:
+        problems.append(f"{len(unknown)} unknown keys: {_first_few(unknown, '')}".rstrip())
+    rest = len(problems) - SHOWN_PROBLEMS
+    more = f"; and {rest} more problems" if rest > 0 else ""
+    return "; ".join(problems[:SHOWN_PROBLEMS]) + more
 
 
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     """Validate a mapping (as read from YAML) into a :class:`Scenario`.
 
     ``source`` names the origin in error messages (a file path, usually).
-    Raises :class:`ConfigError` listing every problem found, one per line.
+    Raises :class:`ConfigError` naming the problems found in one line (the first few, the rest
+    counted).
     """
     if not isinstance(data, Mapping):
         kind = "an empty file" if data is None else f"a {type(data).__name__}"
@@ -570,8 +618,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        problems = [_describe(e) for e in exc.errors()]
-        raise ConfigError(f"{source}: " + "; ".join(problems)) from None
+        raise ConfigError(f"{source}: {_summarize(exc.errors(), data)}") from None
 
 
 def load_scenario(path: str | Path) -> Scenario:

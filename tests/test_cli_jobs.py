@@ -66,3 +66,27 @@ def test_evaluate_shows_a_progress_bar_and_plain_words(tmp_path, monkeypatch, ca
     )
     assert main([*args, "--out", str(out), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_train_resume_says_whether_it_resumes(tmp_path, monkeypatch, capsys) -> None:
+    from fgw_service.policy import train as train_module
+
+    calls = []
+
+    def fake_train(scenario, out, **kwargs):
+        calls.append(kwargs)
+        return {"timesteps": 1, "wall_s": 0.0, "steps_per_s": 1.0}
+
+    monkeypatch.setattr(train_module, "train", fake_train)
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    out = tmp_path / "run"
+    assert main(["train", cfg, "--out", str(out), "--resume", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "--resume" in err and "holds no checkpoint" in err and "from scratch" in err
+    assert calls[-1]["resume"] is True
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    for step in (100, 2000, 300):
+        (out / "checkpoints" / f"step_{step}.zip").write_bytes(b"")
+    assert main(["train", cfg, "--out", str(out), "--resume", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "resuming from" in err and "step_2000.zip" in err and "from scratch" not in err

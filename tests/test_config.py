@@ -152,3 +152,28 @@ def test_steady_state_horizon_defaults_and_bounds(write_yaml) -> None:
     assert set_.steady_state_s == 900.0
     with pytest.raises(ConfigError, match=r"steady_state_s \(50\) must be at least"):
         load_scenario(write_yaml(MINIMAL + "episode: {steady_state_s: 50}\n"))
+
+
+def test_a_file_that_is_no_scenario_names_a_few_keys_and_counts_the_rest(write_yaml) -> None:
+    keys = [f"key{i}" for i in range(12)]
+    text = "".join(f"{k}: {'secret-value-' * 20}{i}\n" for i, k in enumerate(keys))
+    msg = _error(write_yaml, text)
+    assert "not a scenario" in msg and "name, nodes, links" in msg
+    assert "key0, key1, key2, key3 and 8 more keys" in msg
+    assert "key4" not in msg and "secret-value" not in msg  # the file is not echoed
+    assert len(msg) < 300
+
+
+def test_many_unknown_keys_are_named_first_few_then_counted(write_yaml) -> None:
+    extra = "".join(f"extra{i}: {i}\n" for i in range(9))
+    msg = _error(write_yaml, MINIMAL + extra)
+    assert "9 unknown keys: extra0, extra1, extra2, extra3 and 5 more" in msg
+    assert "extra4" not in msg
+    bad_nodes = "nodes:\n" + "".join(f"  - {{name: n{i}, role: x{i}}}\n" for i in range(10))
+    msg = _error(write_yaml, "name: t\n" + bad_nodes + "links: []\n")
+    assert msg.count(";") == 4 and "more problems" in msg and len(msg) < 400
+
+
+def test_a_wrong_value_is_quoted_short(write_yaml) -> None:
+    msg = _error(write_yaml, MINIMAL.replace("sink: ap}", f"sink: ap, tx_power_dbm: {'x' * 500}}}"))
+    assert "links[1].tx_power_dbm" in msg and "..." in msg and "x" * 60 not in msg

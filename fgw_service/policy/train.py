@@ -37,7 +37,14 @@ from fgw_service import __version__
 from fgw_service.atomic import atomic_save, atomic_write_text
 from fgw_service.config import Scenario
 
-__all__ = ["TrainResult", "check_policy_fits", "train", "validate", "load_policy"]
+__all__ = [
+    "TrainResult",
+    "check_policy_fits",
+    "latest_checkpoint",
+    "load_policy",
+    "train",
+    "validate",
+]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
 
@@ -57,6 +64,12 @@ def _make_env(scenario: Scenario, seed: int):
         return env
 
     return _init
+
+
+def latest_checkpoint(out_dir: str | Path) -> tuple[int, Path] | None:
+    """The newest ``step_<N>.zip`` in a training directory's ``checkpoints/`` (what
+    ``--resume`` continues from) as ``(N, path)``, or None when it holds none."""
+    return _latest_checkpoint(Path(out_dir) / "checkpoints")
 
 
 def _latest_checkpoint(directory: Path) -> tuple[int, Path] | None:

@@ -90,7 +90,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         say=lambda m: print(m, flush=True),
     )
     print(format_summary(summary), flush=True)
-    return 0
+    # interrupted as train is: 128 + the signal's number (130 for Ctrl-C)
+    return {"SIGINT": 130, "SIGTERM": 143}.get(summary.get("interrupted") or "", 0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

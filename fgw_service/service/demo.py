@@ -10,6 +10,7 @@ throughput (:func:`fgw_service.policy.oracle.oracle`) are the yardstick of the s
 
 from __future__ import annotations
 
+import math
 import os
 import socket
 import subprocess
@@ -167,6 +168,7 @@ def run_demo(
         f"demo: SITL running at {speedup:g}x real time on udp 127.0.0.1:{base}"
         f"{''.join(f', {base + 10 * i}' for i in range(1, n))}"
     )
+    flight_s = duration_s or scenario.episode.length_s
     try:
         result = run_service(
             scenario,
@@ -175,7 +177,7 @@ def run_demo(
             out,
             metrics=metrics,
             quiet=quiet,
-            duration_s=duration_s or scenario.episode.length_s,
+            duration_s=flight_s,
             stream=stream,
         )
     finally:
@@ -187,6 +189,13 @@ def run_demo(
     summary["wall_s"] = round(time.monotonic() - wall0, 2)
     summary["record"] = str(out / RECORD_NAME)
     summary["daemon_end"] = result["reason"]
+    # a flight cut short (a signal, a lost vehicle) is no episode: say so wherever it is read
+    interval_s = scenario.episode.decision_interval_s
+    summary["planned_decisions"] = math.ceil(flight_s / interval_s - 1e-9)
+    summary["interrupted"] = result.get("interrupted")
+    summary["partial"] = bool(
+        summary["interrupted"] or summary["decisions"] < summary["planned_decisions"]
+    )
     if flight["decisions"]:
         figures = draw_figures(flight, out, best["cell_m"])
         summary["figures"] = [str(p) for p in figures]
@@ -196,10 +205,18 @@ def run_demo(
 
 def format_summary(summary: dict[str, Any]) -> str:
     """The summary as a person reads it."""
+    partial = bool(summary.get("partial"))
     lines = [
         f"scenario {summary['scenario']}: {summary['decisions']} decisions, "
         f"{summary['wall_s']} s wall at {summary['speedup']:g}x ({summary['daemon_end']})"
     ]
+    if partial:
+        why = "interrupted" if summary.get("interrupted") else "cut short"
+        lines.append(
+            f"PARTIAL FLIGHT: {why} after {summary['decisions']} of "
+            f"{summary.get('planned_decisions', '?')} decisions; the figures below describe the "
+            "part flown, not the episode"
+        )
     if summary.get("final_fgw_position_m"):
         p = summary["final_fgw_position_m"]
         d = ", ".join(f"{k} {v:.0f} m" for k, v in summary["final_distances_m"].items())
@@ -217,6 +234,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"last-20 s minimum throughput {summary['last20s_min_throughput_mbps']:.2f} Mbit/s, "
             f"oracle {summary['oracle_min_throughput_mbps']:.2f} Mbit/s"
             + (f" ({frac:.0%})" if frac is not None else "")
+            + (" (partial flight)" if partial else "")
         )
         lines.append(
             f"policy inference: median {summary['inference_ms_median']:.2f} ms, "

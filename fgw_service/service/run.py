@@ -143,7 +143,8 @@ def _one_torch_thread() -> None:
 
 class RunResult(dict):
     """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, ``run`` (its id in
-    the record), inference times."""
+    the record), ``interrupted`` (the signal that stopped it, ``SIGINT`` or ``SIGTERM``, else
+    None), inference times."""
 
 
 def run_service(
@@ -173,9 +174,11 @@ def run_service(
     )
     record = service.record
     previous: dict[int, Any] = {}
+    signalled: list[str] = []
     if handle_signals:
 
         def _stop(signum: int, _frame: Any) -> None:
+            signalled.append(signal.Signals(signum).name)
             service.request_stop(f"signal {signal.Signals(signum).name}")
 
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -193,5 +196,6 @@ def run_service(
         refusals=service.refusals,
         record=str(log_dir / RECORD_NAME),
         run=record.run_id,
+        interrupted=signalled[0] if signalled else ("SIGINT" if reason == "interrupted" else None),
         inference_ms_max=max(ms) if ms else None,
     )
