@@ -363,6 +363,16 @@ class ServiceSettings(_Strict):
     heartbeat_timeout_s: PositiveFloat = 3.0
     position_timeout_s: PositiveFloat = 3.0
     connect_timeout_s: PositiveFloat = 60.0
+    # wall seconds a vehicle may stay lost before the daemon gives up: it stops commanding,
+    # leaves the FGW in give_up_mode (if it is flying under the daemon), records why and exits
+    # with status 3; null: reconnect for ever
+    give_up_after_s: PositiveFloat | None = 60.0
+    # ArduPilot Copter modes that hold without a companion computer (ArduCopter/mode.h)
+    give_up_mode: Literal["LOITER", "BRAKE"] = "LOITER"
+    # a vehicle's position further from its previous one than a flight allows (1.5 x
+    # flight.max_speed_mps x the vehicle-clock time between them, plus this margin) is a
+    # discontinuity: recorded, and the daemon starts afresh from the new position
+    position_jump_margin_m: PositiveFloat = 20.0
     reconnect_backoff_s: PositiveFloat = 0.5
     reconnect_backoff_max_s: PositiveFloat = 8.0
     # position stream rate requested from every vehicle (MAV_CMD_SET_MESSAGE_INTERVAL)

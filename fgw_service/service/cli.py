@@ -59,6 +59,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"(run {result['run']})",
         flush=True,
     )
+    if result["gave_up"]:
+        return 3
     return 1 if result["decisions"] == 0 and result["reason"].startswith("no heartbeat") else 0
 
 

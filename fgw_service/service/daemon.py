@@ -22,7 +22,16 @@ One thread, one loop. Every pass reads whatever every vehicle sent (non-blocking
     a vehicle is lost (no heartbeat or position for ``service.heartbeat_timeout_s`` /
     ``position_timeout_s`` wall seconds): the FGW is told to hold where it is (if it can be
     told), the lost connections are reopened with exponential backoff, and decisions resume
-    once every vehicle is back.
+    once every vehicle is back. A vehicle lost for ``service.give_up_after_s`` ends the run: no
+    more commands, the FGW (if it flies under the daemon) switched to ``service.give_up_mode``
+    (LOITER or BRAKE, which the autopilot holds on its own), a ``give_up`` event, and
+    :attr:`Service.gave_up` set (``fgw-service run`` exits 3).
+
+**Discontinuities**: every vehicle's positions are checked against the previous one (kept
+across reconnections): its clock going back (a rebooted autopilot), a jump further than the
+flight limits allow in the time between, or another system id at the same endpoint. Each is a
+``discontinuity`` event; for the FGW the shim starts afresh from the new position and the
+decision cadence from the new clock; the report breaks its lines there.
 
 SIGINT/SIGTERM (:meth:`Service.request_stop`): hold, record, exit cleanly.
 
@@ -46,7 +55,7 @@ from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
 from fgw_service.policy.observation import ObservationBuilder
 from fgw_service.policy.rewards import BalanceReward
-from fgw_service.service.mavlink import GUIDED, VehicleLink
+from fgw_service.service.mavlink import BRAKE, COPTER_MODES, GUIDED, LOITER, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
 from fgw_service.service.record import FlightRecord
 from fgw_service.service.safety import Geofence, check_setpoint
@@ -62,6 +71,15 @@ METRICS_GRACE_S = 0.3
 COMMAND_RETRY_S = 1.0
 #: The FGW counts as airborne at this fraction of the take-off altitude.
 AIRBORNE_FRACTION = 0.9
+#: Giving up: how long (wall s) to wait for the FGW's heartbeat to confirm the safe mode, and
+#: how often the mode change is repeated meanwhile.
+GIVE_UP_CONFIRM_S = 3.0
+GIVE_UP_RETRY_S = 0.5
+#: A vehicle's clock going back by more than this (s) between two positions is a restart.
+CLOCK_BACKSTEP_S = 1.0
+#: A position jump is judged against this multiple of the horizontal speed limit.
+JUMP_SPEED_FACTOR = 1.5
+_GIVE_UP_MODES = {"LOITER": LOITER, "BRAKE": BRAKE}
 
 
 class Phase(StrEnum):
@@ -96,6 +114,9 @@ class _Liveness:
         self.next_attempt_at = 0.0
         self.backoff_s = 0.0
         self.seen_seq = 0
+        self.checked_seq = 0  # the last position judged for continuity (this connection)
+        # the last position judged (sysid, vehicle clock s, venue ENU), across reconnections
+        self.last_sample: tuple[int | None, float, np.ndarray] | None = None
 
 
 class Service:
@@ -173,6 +194,9 @@ class Service:
         self._hold_sent = False
         self.decisions = 0
         self.refusals = 0
+        self.discontinuities = 0
+        self.gave_up = False
+        self._max_speed_mps = float(s.flight.max_speed_mps)
         self.inference_ms: list[float] = []
         self._started_wall = clock()
         self._connect_deadline = clock() + self.cfg.connect_timeout_s
@@ -184,10 +208,12 @@ class Service:
         if self._stop_reason is None:
             self._stop_reason = reason
 
-    def _event(self, event: str, detail: str = "", level: int = logging.INFO) -> None:
+    def _event(
+        self, event: str, detail: str = "", level: int = logging.INFO, **extra: Any
+    ) -> None:
         t = self.links[0].state.time_boot_s
         log.log(level, "%s: %s", event, detail)
-        self.record.event(event, detail, t_s=t, phase=self.phase.value)
+        self.record.event(event, detail, t_s=t, phase=self.phase.value, **extra)
         if self.view is not None:
             self.view.event(event, detail)
 
@@ -248,13 +274,18 @@ class Service:
             backhaul_m=self.backhaul_m.tolist(),
             links=[[link.source, link.sink] for link in self.topology.links],
             balanced_nodes=self.topology.balanced_nodes,
-            started_unix_s=round(time.time(), 3),
+            # the wall clock (Unix s) at the record's wall_s = 0
+            wall_zero_unix_s=getattr(self.record, "t0_unix_s", None),
         )
 
     def step(self) -> tuple[bool, str | None]:
         """One pass of the loop: read every vehicle, then act on the phase. Returns whether
         anything happened (else the loop idles a moment) and, when the run must end, why."""
         busy = self._pump()
+        if self.phase not in (Phase.CONNECTING, Phase.STOPPED):
+            ended = self._check_give_up()
+            if ended is not None:
+                return busy, ended
         if self.phase is Phase.CONNECTING:
             if all(lv.alive for lv in self._live):
                 self._event(
@@ -328,6 +359,7 @@ class Service:
             got += link.poll()
             link.send_heartbeat_if_due()
             self._connection(i, now)
+            self._continuity(i)
         self._feed_positions()
         return got > 0
 
@@ -408,6 +440,129 @@ class Service:
         log.info("%s: reopening %s", link.name, link.url)
         self._open(link)
         self._live[i].seen_seq = 0
+        self._live[i].checked_seq = 0
+
+    # --- discontinuities -----------------------------------------------------------------------
+    def _continuity(self, i: int) -> None:
+        """Judge vehicle ``i``'s newest position against the previous one (see the module)."""
+        lv, s = self._live[i], self.links[i].state
+        if s.position_seq == lv.checked_seq or s.position_m is None or s.time_boot_s is None:
+            return
+        lv.checked_seq = s.position_seq
+        here = (s.sysid, float(s.time_boot_s), np.array(s.position_m, dtype=float))
+        before, lv.last_sample = lv.last_sample, here
+        if before is None:
+            return
+        reasons, kinds = [], []
+        if before[0] is not None and here[0] is not None and here[0] != before[0]:
+            kinds.append("sysid")
+            reasons.append(f"system id changed from {before[0]} to {here[0]}")
+        dt = here[1] - before[1]
+        if dt < -CLOCK_BACKSTEP_S:
+            kinds.append("clock")
+            reasons.append(f"boot time went back from {before[1]:.1f} s to {here[1]:.1f} s")
+        jump = float(np.hypot(*(here[2][:2] - before[2][:2])))
+        allowed = (
+            self.cfg.position_jump_margin_m
+            + JUMP_SPEED_FACTOR * self._max_speed_mps * max(dt, 0.0)
+        )
+        if jump > allowed:
+            kinds.append("jump")
+            reasons.append(
+                f"position jumped {jump:.0f} m in {max(dt, 0.0):.1f} s (a flight allows "
+                f"{allowed:.0f} m)"
+            )
+        if kinds:
+            self._discontinuity(i, kinds, reasons, before, here)
+
+    def _discontinuity(
+        self,
+        i: int,
+        kinds: list[str],
+        reasons: list[str],
+        before: tuple[int | None, float, np.ndarray],
+        here: tuple[int | None, float, np.ndarray],
+    ) -> None:
+        self.discontinuities += 1
+        then = "; ".join(reasons)
+        if i == 0 and self.phase is Phase.FLYING:
+            self.shim.reset(here[2][:2])
+            self._next_decision_s = None
+            self._due_since = None
+            then += f"; decisions start afresh from ({here[2][0]:.1f}, {here[2][1]:.1f}) m"
+        self._event(
+            "discontinuity",
+            f"{self.names[i]}: {then}",
+            logging.WARNING,
+            vehicle=self.names[i],
+            kinds=kinds,
+            from_t_s=before[1],
+            to_t_s=here[1],
+            from_m=[round(float(c), 3) for c in before[2]],
+            to_m=[round(float(c), 3) for c in here[2]],
+        )
+
+    # --- giving up ------------------------------------------------------------------------------
+    def _check_give_up(self) -> str | None:
+        limit = self.cfg.give_up_after_s
+        if limit is None:
+            return None
+        now = self._clock()
+        lost = [
+            (name, now - lv.lost_at)
+            for name, lv in zip(self.names, self._live, strict=True)
+            if lv.lost_at is not None and now - lv.lost_at >= limit
+        ]
+        if not lost:
+            return None
+        what = ", ".join(f"{name} lost for {dt:.0f} s" for name, dt in lost)
+        return self._give_up(f"{what} (service.give_up_after_s {limit:g} s)")
+
+    def _give_up(self, why: str) -> str:
+        """Stop commanding; leave the FGW in the safe mode if it flies under the daemon."""
+        link, s = self.links[0], self.links[0].state
+        name = self.cfg.give_up_mode
+        mode = _GIVE_UP_MODES[name]
+        ours = s.guided_and_armed and s.landed is not True
+        self._set_phase(Phase.STOPPED)
+        self.gave_up = True
+        if not self._live[0].alive:
+            if link.is_open:
+                link.set_mode(mode)  # it may still get through
+            left = (
+                f"the FGW is out of reach: {name} sent unconfirmed; its autopilot holds its "
+                "last GUIDED target"
+            )
+        elif not ours:
+            left = (
+                f"the FGW is in {s.mode_name} ({'armed' if s.armed else 'disarmed'}), not "
+                "flying under the daemon: left as it is"
+            )
+        elif self._switch_mode(mode):
+            left = f"the FGW switched to {name} (confirmed by its heartbeat)"
+        else:
+            left = (
+                f"the FGW was told to switch to {name} but is still in {s.mode_name} after "
+                f"{GIVE_UP_CONFIRM_S:g} s"
+            )
+        self._event("give_up", f"{why}: no more commands; {left}", logging.ERROR)
+        return f"gave up: {why}"
+
+    def _switch_mode(self, mode: int) -> bool:
+        """Set the FGW's mode, repeating until its heartbeat says so (bounded)."""
+        link = self.links[0]
+        passes = int(GIVE_UP_CONFIRM_S / 0.01)
+        every = max(1, int(GIVE_UP_RETRY_S / 0.01))
+        log.info("FGW: set mode %s", COPTER_MODES.get(mode, mode))
+        for n in range(passes):
+            if n % every == 0:
+                link.set_mode(mode)
+            self._sleep(0.01)
+            if link.is_open:
+                link.poll()
+            if link.state.mode == mode:
+                return True
+        return False
 
     def _feed_positions(self) -> None:
         """Hand every fresh FGW position (with the others' newest) to the metrics source."""
@@ -675,8 +830,15 @@ class Service:
                 "end",
                 durable=True,
                 reason=reason,
+                gave_up=self.gave_up,
                 decisions=self.decisions,
                 refusals=self.refusals,
+                discontinuities=self.discontinuities,
+                # COMMAND_LONGs sent to each vehicle and COMMAND_ACKs received for them
+                commands={
+                    name: [getattr(ln, "commands_sent", None), getattr(ln, "commands_acked", None)]
+                    for name, ln in zip(self.names, self.links, strict=True)
+                },
                 inference_ms_max=max(ms) if ms else None,
                 inference_ms_median=float(np.median(ms)) if ms else None,
             )

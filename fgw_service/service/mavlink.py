@@ -11,6 +11,13 @@ local frame: ``venue_enu = ned_to_enu(local) + offset`` with ``offset = enu(home
 ned_to_enu(home_local)``. Until HOME_POSITION arrives, a LOCAL_POSITION_NED and a
 GLOBAL_POSITION_INT stamped with the same ``time_boot_ms`` give the same offset. Setpoints go back
 the same way (:mod:`fgw_service.flight.frames` does every conversion).
+
+Order: UDP may deliver late, twice or out of order. A timed message (``time_boot_ms``) older than
+the newest one of this connection by at most ``REORDER_WINDOW_S`` is stale and ignored; older by
+more, the vehicle's clock restarted (a rebooted autopilot) and it is taken. A HEARTBEAT whose
+packet sequence number (MAVLink's ``seq``, one counter per sender, modulo 256) lies 1-127 behind
+the newest seen is stale too, so a late heartbeat cannot undo a mode change. Duplicates are
+harmless: the same state applied twice.
 """
 
 from __future__ import annotations
@@ -40,8 +47,11 @@ from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu  # noqa: 
 from fgw_service.signing import signing_key_from_text  # noqa: E402
 
 __all__ = [
+    "BRAKE",
     "COPTER_MODES",
     "GUIDED",
+    "LOITER",
+    "REORDER_WINDOW_S",
     "POSITION_ONLY_TYPE_MASK",
     "VehicleLink",
     "VehicleState",
@@ -57,6 +67,15 @@ _mav = mavutil.mavlink
 #: pymavlink (and so MAVProxy) spells them.
 COPTER_MODES: dict[int, str] = dict(mavutil.mode_mapping_acm)
 GUIDED = _mav.COPTER_MODE_GUIDED
+#: The modes the daemon leaves the FGW in when it gives up (ArduCopter/mode.h: LOITER 5 holds
+#: position and altitude on GPS, BRAKE 17 stops and holds; both without a companion computer).
+LOITER = _mav.COPTER_MODE_LOITER
+BRAKE = _mav.COPTER_MODE_BRAKE
+#: A timed message at most this much (vehicle clock, s) older than the newest is a late one,
+#: ignored; older by more, the vehicle's clock restarted. 30 s covers a 200 ms network delay at
+#: a 100-fold sped-up SITL (20 s), and a real autopilot's boot time never steps back by less
+#: than the time it took to reboot and be heard again.
+REORDER_WINDOW_S = 30.0
 #: SET_POSITION_TARGET_LOCAL_NED.type_mask with only x, y, z used: velocity, acceleration, yaw
 #: and yaw rate ignored (MAVLink common.xml POSITION_TARGET_TYPEMASK), 3576.
 POSITION_ONLY_TYPE_MASK = (
@@ -86,6 +105,10 @@ _MAV_TYPE_ONBOARD_CONTROLLER = _mav.MAV_TYPE_ONBOARD_CONTROLLER
 _MAV_AUTOPILOT_INVALID = _mav.MAV_AUTOPILOT_INVALID
 _MAV_COMP_ID_ONBOARD_COMPUTER = _mav.MAV_COMP_ID_ONBOARD_COMPUTER
 _MAV_LANDED_STATE_ON_GROUND = _mav.MAV_LANDED_STATE_ON_GROUND
+#: Messages stamped with the vehicle's clock, whose order the link checks.
+_TIMED = frozenset(
+    {"LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "SYSTEM_TIME", "NAMED_VALUE_FLOAT"}
+)
 
 _ENDPOINT = re.compile(
     r"^(?P<scheme>udpout|udpin|udp|tcp|tcpin):(?P<host>[A-Za-z0-9_.\-]+|\[[0-9a-fA-F:]+\]):"
@@ -131,6 +154,8 @@ class VehicleState:
     position_m: np.ndarray | None = None  # venue ENU, once the local origin is known
     local_ned_m: np.ndarray | None = None  # as received
     position_seq: int = 0  # how many positions have arrived on this connection
+    clock_restarts: int = 0  # the vehicle's clock stepped back beyond REORDER_WINDOW_S
+    stale: int = 0  # late (out-of-order) messages ignored
     origin_offset_m: np.ndarray | None = None  # venue ENU of the local frame's origin
     named_values: dict[str, tuple[float, float]] = field(default_factory=dict)  # name: (t, v)
     statustexts: list[str] = field(default_factory=list)
@@ -184,6 +209,12 @@ class VehicleLink:
         self._local_at: tuple[int, np.ndarray] | None = None
         self._global_at: tuple[int, np.ndarray] | None = None
         self._origin_source: str | None = None
+        self._newest_boot_ms: int | None = None
+        self._newest_heartbeat_seq: int | None = None
+        #: COMMAND_LONGs sent and COMMAND_ACKs received for them, over every connection
+        self.commands_sent = 0
+        self.commands_acked = 0
+        self._awaiting_ack: dict[int, int] = {}
 
     # --- connection ---------------------------------------------------------------------------
     @property
@@ -208,6 +239,9 @@ class VehicleLink:
         self.state = VehicleState()
         self._local_at = self._global_at = None
         self._origin_source = None
+        self._newest_boot_ms = None
+        self._newest_heartbeat_seq = None
+        self._awaiting_ack = {}
         self.opened_at_s = self._clock()
         self._last_sent_heartbeat = -math.inf
         self.send_heartbeat_if_due()
@@ -270,9 +304,18 @@ class VehicleLink:
             s.sysid = msg.get_srcSystem()
         if s.sysid is not None and msg.get_srcSystem() != s.sysid:
             return
+        t_ms = getattr(msg, "time_boot_ms", None) if mtype in _TIMED else None
+        if t_ms is not None and not self._in_order(int(t_ms)):
+            s.stale += 1
+            return
         if mtype == "HEARTBEAT":
             if msg.autopilot == _MAV_AUTOPILOT_INVALID:
                 return
+            seq, newest = int(msg.get_seq()), self._newest_heartbeat_seq
+            if newest is not None and 1 <= (newest - seq) % 256 <= 127:
+                s.stale += 1
+                return
+            self._newest_heartbeat_seq = seq
             s.last_heartbeat_wall_s = now
             s.armed = bool(msg.base_mode & _MAV_MODE_FLAG_SAFETY_ARMED)
             if msg.base_mode & _MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
@@ -311,7 +354,32 @@ class VehicleLink:
             del s.statustexts[:-20]
             log.info("%s says: %s", self.name, text.rstrip("\x00"))
         elif mtype == "COMMAND_ACK":
-            s.acks[int(msg.command)] = int(msg.result)
+            command = int(msg.command)
+            s.acks[command] = int(msg.result)
+            if self._awaiting_ack.get(command, 0) > 0:  # a duplicate ack is not counted twice
+                self._awaiting_ack[command] -= 1
+                self.commands_acked += 1
+
+    def _in_order(self, t_ms: int) -> bool:
+        """False for a late message; a clock that stepped back beyond the window restarts."""
+        newest = self._newest_boot_ms
+        if newest is not None and t_ms < newest:
+            if newest - t_ms <= REORDER_WINDOW_S * 1e3:
+                return False
+            self.state.clock_restarts += 1
+            # a rebooted autopilot may have a new local origin: place it again
+            self._local_at = self._global_at = None
+            self._origin_source = None
+            self.state.origin_offset_m = None
+            self._newest_heartbeat_seq = None  # its sequence numbers restarted too
+            log.warning(
+                "%s: the vehicle's clock went back from %.1f s to %.1f s (restarted?)",
+                self.name,
+                newest * 1e-3,
+                t_ms * 1e-3,
+            )
+        self._newest_boot_ms = t_ms
+        return True
 
     def _origin_from_pair(self) -> None:
         """Place the local frame from a LOCAL_POSITION_NED and a GLOBAL_POSITION_INT of the same
@@ -338,6 +406,8 @@ class VehicleLink:
         p = [float(v) for v in params] + [0.0] * (7 - len(params))
         self.state.acks.pop(int(command), None)
         self._mav().command_long_send(self._target(), 1, int(command), 0, *p)
+        self.commands_sent += 1
+        self._awaiting_ack[int(command)] = self._awaiting_ack.get(int(command), 0) + 1
 
     def request_streams(self, position_rate_hz: float) -> None:
         """Ask for what the daemon needs: local position (and the clock in it) at

@@ -102,6 +102,7 @@ class FlightRecord:
         self._fh: TextIO | None = self.path.open("a", encoding="utf-8")
         self._clock = clock
         self._t0 = clock()
+        self.t0_unix_s = round(time.time(), 3)  # the wall clock at wall_s = 0
 
     def write(self, kind: str, durable: bool = False, **fields: Any) -> dict[str, Any]:
         """Write one line of type ``kind``; ``durable`` also fsyncs it. Returns the line."""

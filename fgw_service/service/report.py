@@ -13,7 +13,16 @@ import numpy as np
 from fgw_service.atomic import atomic_write_text
 from fgw_service.service.record import read_record, split_runs
 
-__all__ = ["load_flight", "describe_runs", "summarize", "draw_figures", "LAST_S"]
+__all__ = [
+    "LAST_S",
+    "broken",
+    "decision_segments",
+    "describe_runs",
+    "draw_figures",
+    "flight_time_axis",
+    "load_flight",
+    "summarize",
+]
 
 #: The headline window: the last 20 s of the flight, as the evaluator's ``LAST_S``.
 LAST_S = 20.0
@@ -155,6 +164,49 @@ def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> d
     return out
 
 
+def decision_segments(flight: dict[str, Any]) -> list[int]:
+    """Each decision's segment: a new one begins after every ``discontinuity`` event (a
+    restarted autopilot, a position jump, another system id), so figures never draw a line
+    through one. In record order, which is the order things happened."""
+    seg, out = 0, []
+    for line in flight.get("lines") or flight["decisions"]:
+        if line.get("type") == "event" and line.get("event") == "discontinuity":
+            seg += 1 if out else 0
+        elif line.get("type") == "decision":
+            out.append(seg)
+    return out
+
+
+def broken(values: Sequence[Any], segments: Sequence[int]) -> np.ndarray:
+    """``values`` (one row per decision) as floats with a NaN row between two segments, where
+    matplotlib lifts the pen."""
+    rows = np.asarray(values, dtype=float)
+    if rows.ndim == 1:
+        rows = rows[:, None]
+    out: list[np.ndarray] = []
+    for i, row in enumerate(rows):
+        if i and segments[i] != segments[i - 1]:
+            out.append(np.full(rows.shape[1], np.nan))
+        out.append(row)
+    res = np.array(out, dtype=float).reshape(-1, rows.shape[1])
+    return res[:, 0] if np.asarray(values, dtype=float).ndim == 1 else res
+
+
+def flight_time_axis(
+    decisions: Sequence[dict[str, Any]], segments: Sequence[int], interval_s: float = 1.0
+) -> list[float]:
+    """The FGW clock of each decision; a segment whose clock restarted (a rebooted autopilot)
+    is shifted to carry on one interval after the previous segment's last decision."""
+    out: list[float] = []
+    offset = 0.0
+    for i, d in enumerate(decisions):
+        t = float(d["t_s"])
+        if i and segments[i] != segments[i - 1] and t + offset <= out[-1]:
+            offset = out[-1] + interval_s - t
+        out.append(t + offset)
+    return out
+
+
 def _count(items: Sequence[Any]) -> dict[str, int]:
     out: dict[str, int] = {}
     for x in items:
@@ -175,11 +227,12 @@ def draw_figures(
         raise ValueError("the flight record holds no decision: nothing to draw")
     names = start["vehicles"]
     width, height = start.get("venue") or (1000.0, 1000.0)
+    segments = decision_segments(flight)
     tracks = {
-        name: np.array([d["positions_m"][name][:2] for d in decisions], dtype=float)
+        name: broken([d["positions_m"][name][:2] for d in decisions], segments)
         for name in names
     }
-    tracks[f"{names[0]} setpoint"] = np.array([d["setpoint_m"][:2] for d in decisions])
+    tracks[f"{names[0]} setpoint"] = broken([d["setpoint_m"][:2] for d in decisions], segments)
     marks = []
     backhaul = start.get("backhaul_m")
     if backhaul is not None:
@@ -199,19 +252,24 @@ def draw_figures(
             title=f"{start.get('scenario')}: the daemon's flight ({start.get('metrics')} metrics)",
         )
     ]
-    t = [d["t_s"] for d in decisions]
+    interval = float(start.get("interval_s") or 1.0)
+    axis = flight_time_axis(decisions, segments, interval)
+    shifted = any(abs(a - float(d["t_s"])) > 1e-9 for a, d in zip(axis, decisions, strict=True))
+    t = broken(axis, segments)
     series = {
-        f"{a}->{b}": [d["link_throughputs_mbps"][i] for d in decisions]
+        f"{a}->{b}": broken([d["link_throughputs_mbps"][i] for d in decisions], segments)
         for i, (a, b) in enumerate(start.get("links", []))
     }
     for node in decisions[-1]["balanced_mbps"]:
-        series[f"{node} (balanced)"] = [d["balanced_mbps"].get(node, math.nan) for d in decisions]
+        series[f"{node} (balanced)"] = broken(
+            [d["balanced_mbps"].get(node, math.nan) for d in decisions], segments
+        )
     paths.append(
         plot_series(
             out_dir / "throughput.png",
             t,
             series,
-            "FGW clock (s)",
+            "FGW clock (s; a restarted autopilot's carried on)" if shifted else "FGW clock (s)",
             "throughput over the last interval (Mbit/s)",
             title=f"{start.get('scenario')}: throughput per link",
         )

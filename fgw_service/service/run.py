@@ -193,5 +193,7 @@ def run_service(
         refusals=service.refusals,
         record=str(log_dir / RECORD_NAME),
         run=record.run_id,
+        gave_up=service.gave_up,
+        discontinuities=service.discontinuities,
         inference_ms_max=max(ms) if ms else None,
     )

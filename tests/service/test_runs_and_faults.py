@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fgw_service.cli import main
+from fgw_service.service import report
 from fgw_service.service.record import FlightRecord, RecordExistsError, read_record, split_runs
 from fgw_service.service.report import load_flight, summarize
 from tests.service.conftest import CONFIGS
@@ -86,3 +88,179 @@ def test_a_record_from_before_run_ids_is_split_at_its_start_lines(tmp_path):
     assert len(flight["decisions"]) == flight["runs"][1]["decisions"] < flight["runs"][0][
         "decisions"
     ]
+
+
+# --- item 6: give up, discontinuities ---------------------------------------------------------
+def _until_end(svc, links, clock, seconds: float) -> str | None:
+    """Step by hand (0.1 s a pass) until the service says the run ends; returns why."""
+    for _ in range(int(round(seconds / 0.1))):
+        clock.t += 0.1
+        for link in links:
+            link.tick(0.1)
+        _busy, ended = svc.step()
+        if ended is not None:
+            return ended
+    return None
+
+
+def _obeying(link):
+    """The fake FGW switches mode when told, as an autopilot does."""
+    original = link.set_mode
+
+    def set_mode(mode: int) -> None:
+        original(mode)
+        link.state.mode = mode
+
+    link.set_mode = set_mode
+    return link
+
+
+def _events(tmp_path: Path, name: str) -> list[dict]:
+    return [x for x in read_record(tmp_path) if x["type"] == "event" and x["event"] == name]
+
+
+@pytest.mark.parametrize("mode_name, mode", [("LOITER", 5), ("BRAKE", 17)])
+def test_a_vehicle_lost_past_give_up_leaves_the_fgw_in_a_safe_mode(tmp_path, mode_name, mode):
+    svc, fgw, fap, clock = _service(tmp_path, give_up_after_s=4.0, give_up_mode=mode_name)
+    _obeying(fgw)
+    _drive(svc, [fgw, fap], clock, 3.0)
+    fap.silent = True
+    ended = _until_end(svc, [fgw, fap], clock, 20.0)
+    assert ended is not None and ended.startswith("gave up: fap lost for 4 s")
+    assert svc.gave_up and fgw.state.mode == mode and f"mode {mode}" in fgw.commands
+    n_sent = len(fgw.sent)
+    lost_t = clock.t - 4.0
+    svc._shutdown(ended)
+    assert len(fgw.sent) == n_sent  # no hold setpoint after giving up: nothing commands it
+    (give_up,) = _events(tmp_path, "give_up")
+    assert f"switched to {mode_name} (confirmed" in give_up["detail"]
+    assert "service.give_up_after_s" in give_up["detail"]
+    end = [x for x in read_record(tmp_path) if x["type"] == "end"][-1]
+    assert end["gave_up"] is True and end["reason"] == ended
+    assert clock.t - lost_t < 5.5  # gave up about on time, not after a retry cycle more
+
+
+def test_a_pilots_fgw_is_left_as_it_is_and_no_give_up_without_the_setting(tmp_path):
+    svc, fgw, fap, clock = _service(tmp_path, give_up_after_s=2.0)
+    _drive(svc, [fgw, fap], clock, 3.0)
+    fgw.state.mode = 2  # ALT_HOLD: a pilot has it
+    fap.silent = True
+    assert _until_end(svc, [fgw, fap], clock, 10.0).startswith("gave up")
+    assert not [c for c in fgw.commands if c.startswith("mode")]
+    assert "ALT_HOLD" in _events(tmp_path, "give_up")[0]["detail"]
+    other = tmp_path / "forever"
+    other.mkdir()
+    svc, fgw, fap, clock = _service(other, give_up_after_s=None)
+    _drive(svc, [fgw, fap], clock, 3.0)
+    fap.silent = True
+    assert _until_end(svc, [fgw, fap], clock, 30.0) is None and svc.phase.value == "holding"
+
+
+def test_gave_up_is_exit_status_3(tmp_path, monkeypatch, capsys):
+    from fgw_service.service import run as run_module
+
+    def fake_run_service(*args, **kw):
+        return run_module.RunResult(
+            reason="gave up: fap lost for 60 s",
+            decisions=5,
+            refusals=0,
+            record=str(tmp_path / "flight.jsonl"),
+            run="x",
+            gave_up=True,
+            discontinuities=0,
+        )
+
+    monkeypatch.setattr(run_module, "run_service", fake_run_service)
+    monkeypatch.setattr("fgw_service.policy.train.load_policy", lambda path: object())
+    status = main(["run", str(CONFIGS / "asymmetric.yaml"), "--log", str(tmp_path / "log")])
+    assert status == 3 and "gave up" in capsys.readouterr().out
+
+
+def test_an_autopilot_back_300_m_away_with_its_clock_restarted_is_a_discontinuity(tmp_path):
+    """A restarted SITL puts the FGW back at its start, its clock near 0: the daemon records a
+    discontinuity, the shim starts afresh from there, and the report breaks its lines."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    svc.record_start()
+    _drive(svc, [fgw, fap], clock, 8.0)
+    assert svc.phase.value == "flying"
+    n_before = svc.decisions
+    fgw.t_boot, fgw.pos = 2.0, np.array([800.0, 300.0, 40.0])  # 361 m away, clock restarted
+    _drive(svc, [fgw, fap], clock, 6.0)
+    (disc,) = _events(tmp_path, "discontinuity")
+    assert disc["vehicle"] == "fgw" and set(disc["kinds"]) == {"clock", "jump"}
+    assert "boot time went back" in disc["detail"] and "position jumped 361 m" in disc["detail"]
+    decisions = [x for x in read_record(tmp_path) if x["type"] == "decision"]
+    after = decisions[n_before:]
+    assert len(after) >= 4 and after[0]["t_s"] < 5.0  # the new clock's whole intervals
+    first = np.asarray(after[0]["setpoint_m"][:2])
+    assert np.linalg.norm(first - [800.0, 300.0]) <= 25.0 + 1e-6  # a move from the new place
+    svc._shutdown("test over")
+    svc.record.close()
+    flight = load_flight(tmp_path)
+    segments = report.decision_segments(flight)
+    assert segments == [0] * n_before + [1] * len(after)
+    track = report.broken([d["positions_m"]["fgw"][:2] for d in flight["decisions"]], segments)
+    assert np.isnan(track[n_before]).all() and not np.isnan(track[n_before - 1]).any()
+    axis = report.flight_time_axis(flight["decisions"], segments)
+    assert np.all(np.diff(axis) > 0)  # the restarted clock carried on, not drawn back
+    report.draw_figures(flight, tmp_path / "fig")
+
+
+def test_another_system_id_at_an_endpoint_is_a_discontinuity(tmp_path):
+    svc, fgw, fap, clock = _service(tmp_path)
+    _drive(svc, [fgw, fap], clock, 3.0)
+    fap.state.sysid = 7
+    _drive(svc, [fgw, fap], clock, 1.0)
+    (disc,) = _events(tmp_path, "discontinuity")
+    assert disc["vehicle"] == "fap" and disc["kinds"] == ["sysid"]
+    assert "system id changed from 1 to 7" in disc["detail"]
+    _drive(svc, [fgw, fap], clock, 3.0)  # a steady flight after it is no discontinuity
+    assert len(_events(tmp_path, "discontinuity")) == 1
+
+
+def _packets(*msgs_and_seq):
+    """pymavlink messages as a vehicle (system 1, component 1) sends them, decoded again."""
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+
+    out = []
+    for msg, seq in msgs_and_seq:
+        enc = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+        enc.seq = seq
+        buf = msg.pack(enc)
+        out.append(mav.MAVLink(None).parse_buffer(buf)[0])
+    return out
+
+
+def test_late_or_duplicated_datagrams_never_undo_newer_state(tmp_path):
+    """Through a network that reorders: a late heartbeat cannot bring GUIDED back after a
+    pilot's LOITER, a late position cannot move the FGW back; a clock far behind is a
+    restart, taken."""
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+
+    from fgw_service.flight.frames import GeoFrame
+    from fgw_service.service.mavlink import VehicleLink
+
+    link = VehicleLink("fgw", "udpout:127.0.0.1:9", GeoFrame(41.18, -8.59, 0.0))
+    flags = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+    def hb(mode):
+        return mav.MAVLink_heartbeat_message(
+            mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, flags, mode, 4, 3
+        )
+
+    def pos(t_ms, x):
+        return mav.MAVLink_local_position_ned_message(t_ms, x, 0.0, -40.0, 0, 0, 0)
+
+    link.state.origin_offset_m = np.zeros(3)
+    link._origin_source = "home"
+    for msg in _packets(
+        (hb(4), 10), (pos(5000, 10.0), 11), (hb(5), 30), (hb(4), 10), (pos(4000, 3.0), 12),
+        (pos(5000, 10.0), 31), (hb(5), 30),
+    ):
+        link._apply(msg)
+    assert link.state.mode == 5  # LOITER stays
+    assert link.state.local_ned_m[0] == 10.0 and link.state.time_boot_s == 5.0
+    assert link.state.stale == 2
+    for msg in _packets((pos(60000, 20.0), 40), (pos(1000, 0.5), 2)):
+        link._apply(msg)
+    assert link.state.clock_restarts == 1 and link.state.time_boot_s == 1.0
