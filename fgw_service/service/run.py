@@ -197,5 +197,7 @@ def run_service(
         record=str(log_dir / RECORD_NAME),
         run=record.run_id,
         interrupted=signalled[0] if signalled else ("SIGINT" if reason == "interrupted" else None),
+        gave_up=service.gave_up,
+        discontinuities=service.discontinuities,
         inference_ms_max=max(ms) if ms else None,
     )
