@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from fgw_service.cliargs import positive_float as _positive_float
@@ -59,11 +60,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
         describe_runs,
         draw_figures,
         load_flight,
+        skipped_warning,
         summarize,
         write_json,
     )
 
     flight = load_flight(args.log, run=args.run)
+    warning = skipped_warning(args.log, flight)
+    if warning is not None:
+        print(f"fgw-service report: {warning}", file=sys.stderr)
     print(f"read {describe_runs(flight)}")
     summary = summarize(flight)
     paths = draw_figures(flight, args.out)

@@ -132,8 +132,9 @@ class FlightRecord:
             self._fh = None
 
 
-def read_record(path: str | Path) -> Iterator[dict[str, Any]]:
-    """The lines of a flight record; a torn (unparsable) line is skipped, a missing file is a
+def read_record(path: str | Path, skipped: list[int] | None = None) -> Iterator[dict[str, Any]]:
+    """The lines of a flight record; a torn (unparsable) line is skipped, and its 1-based number
+    appended to ``skipped`` when given, so that the reader can say so; a missing file is a
     ``ValueError`` naming it."""
     path = Path(path)
     if path.is_dir():
@@ -143,16 +144,18 @@ def read_record(path: str | Path) -> Iterator[dict[str, Any]]:
     except OSError as exc:
         raise ValueError(f"flight record {path}: cannot read ({exc.strerror})") from None
     with fh:
-        for line in fh:
+        for number, line in enumerate(fh, start=1):
             line = line.strip()
             if not line:
                 continue
             try:
                 item = json.loads(line)
             except json.JSONDecodeError:
-                continue
+                item = None
             if isinstance(item, dict):
                 yield item
+            elif skipped is not None:
+                skipped.append(number)
 
 
 def split_runs(lines: Iterable[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]]:

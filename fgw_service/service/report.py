@@ -34,10 +34,12 @@ def load_flight(path: str | Path, run: str | int | None = None) -> dict[str, Any
     A record may hold several runs (``fgw-service run --append``): ``run`` picks one by its id
     or its 1-based position (default: the last). The result says which it is (``run_id``,
     ``run_index``) and lists every run in the record (``runs``: id, decisions, end reason), so
-    that a caller can say what it read. ValueError naming the file when the chosen run holds no
-    ``start`` line (not a flight record) or ``run`` names no run.
+    that a caller can say what it read, and the numbers of the lines it could not read
+    (``skipped_lines``: a torn last line, usually). ValueError naming the file when the chosen
+    run holds no ``start`` line (not a flight record) or ``run`` names no run.
     """
-    runs = split_runs(read_record(path))
+    skipped: list[int] = []
+    runs = split_runs(read_record(path, skipped))
     if not runs:
         raise ValueError(f"flight record {path}: empty (not a flight record?)")
     index = _pick_run(path, runs, run)
@@ -55,6 +57,7 @@ def load_flight(path: str | Path, run: str | int | None = None) -> dict[str, Any
         "lines": lines,
         "run_id": run_id,
         "run_index": index + 1,
+        "skipped_lines": skipped,
         "runs": [
             {
                 "run": rid,
@@ -66,6 +69,21 @@ def load_flight(path: str | Path, run: str | int | None = None) -> dict[str, Any
             for rid, ls in runs
         ],
     }
+
+
+def skipped_warning(path: str | Path, flight: dict[str, Any]) -> str | None:
+    """A warning naming the record's unreadable lines (a torn last line: the daemon was killed
+    mid-write), or None when every line was read."""
+    skipped = flight.get("skipped_lines") or []
+    if not skipped:
+        return None
+    where = f"line {skipped[0]} is" if len(skipped) == 1 else (
+        f"lines {', '.join(map(str, skipped[:5]))}{' ...' if len(skipped) > 5 else ''} are"
+    )
+    return (
+        f"warning: flight record {path}: {where} not whole JSON (torn when the writer stopped?) "
+        "and skipped"
+    )
 
 
 def _pick_run(path: str | Path, runs: list[tuple[str, list[Any]]], run: str | int | None) -> int:

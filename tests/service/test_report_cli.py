@@ -1,0 +1,44 @@
+"""``fgw-service report`` on a record whose last line was torn (the daemon killed mid-write):
+the report is still drawn from the whole lines, and a warning on stderr names the line skipped
+instead of dropping it silently."""
+
+from __future__ import annotations
+
+from fgw_service.cli import main
+from fgw_service.service.record import FlightRecord
+
+
+def _record(path, decisions: int = 5) -> None:
+    record = FlightRecord(path)
+    record.write(
+        "start", scenario="asymmetric", vehicles=["fgw", "fap"], metrics="sitl",
+        links=[["backhaul", "fgw"], ["fgw", "fap"]], interval_s=1.0,
+        venue=[1000.0, 1000.0], backhaul_m=[0.0, 0.0, 0.0],
+    )
+    for k in range(decisions):
+        xy = [500.0 - 5 * k, 500.0 - 5 * k, 40.0]
+        record.write(
+            "decision", t_s=float(k + 1), setpoint_m=xy[:2], action="LEFT",
+            positions_m={"fgw": xy, "fap": [1000.0, 1000.0, 40.0]},
+            link_throughputs_mbps=[11.0, 20.0], balanced_mbps={"fgw": 11.0, "fap": 20.0},
+            inference_ms=0.5,
+        )
+    record.close()
+
+
+def test_report_warns_of_a_torn_last_line(tmp_path, capsys) -> None:
+    log = tmp_path / "flight.jsonl"
+    _record(log)
+    with log.open("a", encoding="utf-8") as fh:
+        fh.write('{"type": "decision", "t_s": 6.0, "positions_m": {"fgw": [4')  # killed here
+    assert main(["report", str(log), "--out", str(tmp_path / "out")]) == 0
+    captured = capsys.readouterr()
+    assert "warning" in captured.err and f"{log}: line 7 is not whole JSON" in captured.err
+    assert captured.err.count("\n") == 1
+    assert "5 decisions" in captured.out
+
+
+def test_report_of_a_whole_record_warns_of_nothing(tmp_path, capsys) -> None:
+    _record(tmp_path / "flight.jsonl")
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
+    assert capsys.readouterr().err == ""
