@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from fgw_service.cliargs import positive_float as _positive_float
@@ -49,6 +50,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"(run {result['run']})",
         flush=True,
     )
+    if result["gave_up"]:
+        return 3
     return 1 if result["decisions"] == 0 and result["reason"].startswith("no heartbeat") else 0
 
 
@@ -57,11 +60,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
         describe_runs,
         draw_figures,
         load_flight,
+        skipped_warning,
         summarize,
         write_json,
     )
 
     flight = load_flight(args.log, run=args.run)
+    warning = skipped_warning(args.log, flight)
+    if warning is not None:
+        print(f"fgw-service report: {warning}", file=sys.stderr)
     print(f"read {describe_runs(flight)}")
     summary = summarize(flight)
     paths = draw_figures(flight, args.out)
@@ -90,7 +97,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         say=lambda m: print(m, flush=True),
     )
     print(format_summary(summary), flush=True)
-    return 0
+    # interrupted as train is: 128 + the signal's number (130 for Ctrl-C)
+    return {"SIGINT": 130, "SIGTERM": 143}.get(summary.get("interrupted") or "", 0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
