@@ -26,5 +26,10 @@ gzip -n -c "$eval_dir/metrics.json" > "$dest/metrics.json.gz"
 cp "$eval_dir/flights.json.gz" "$dest/"
 cp "$eval_dir"/ns3/*_runs5.csv "$dest/"
 cp "$eval_dir/ns3/report.json" "$eval_dir/ns3/report.md" "$dest/"
-echo "replay_references.sh $scenario $seeds" >> "$dest/commands.txt"
+{
+    echo "# made by tools/ns3/replay_references.sh $scenario $seeds ($(date -u +%Y-%m-%dT%H:%MZ)):"
+    echo "fgw-service evaluate configs/$scenario.yaml --episodes 12 --seed 0 --no-flown-oracle" \
+        "--out DIR"
+    echo "fgw-service replay DIR --runs 5 --seeds $seeds"
+} > "$dest/commands.txt"
 echo "wrote $dest"
