@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -144,14 +145,46 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_train)
 
 
+def _length(text: str) -> float | str:
+    """An argparse type for ``--length-s``: ``steady`` or seconds (>= the 20-s window)."""
+    if text == "steady":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 20):
+        raise argparse.ArgumentTypeError(
+            f"expected 'steady' or a number of seconds >= 20, got {text!r}"
+        )
+    return value
+
+
+def _methods(text: str) -> list[str]:
+    """An argparse type for ``--methods``: a comma-separated list of known methods."""
+    from fgw_service.policy.evaluate import METHODS
+
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in names if m not in METHODS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"expected methods among {', '.join(METHODS)}, got {text!r}"
+        )
+    return names
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    if args.suite is not None:
+        return _evaluate_suite(args)
+    if args.config is None:
+        raise SystemExit("fgw-service evaluate: give a scenario CONFIG or --suite DIR")
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
 
     scenario = load_scenario(args.config)
     model, path = None, None
-    if not args.no_policy:
+    if not args.no_policy and (args.methods is None or "policy" in args.methods):
         path = args.policy or shipped_policy(scenario.name)
         model = load_policy(path)
     say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
@@ -161,9 +194,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         model=model,
         policy_path=None if path is None else str(path),
         episodes=args.episodes,
-        seed=args.seed,
+        seed=args.first_seed,
         progress=say,
         flown_oracle=not args.no_flown_oracle,
+        length_s=args.length_s,
+        methods=args.methods,
     )
     oracle_min = metrics["oracle"]["min_throughput_mbps"]
     print(f"oracle cell {metrics['oracle']['cell_m']}: min throughput {oracle_min:.2f} Mbit/s")
@@ -173,43 +208,119 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             f"flown oracle cell {flown['cell_m']}: min throughput "
             f"{flown['min_throughput_mbps']:.2f} Mbit/s"
         )
+    seeds = metrics["seeds"]
+    print(
+        f"seeds {seeds[0]}-{seeds[-1]}, episodes of {metrics['length_s']:g} s; last-20 s minimum "
+        "throughput at each horizon: " + ", ".join(
+            f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items()
+        )
+    )
     for method, m in metrics["summary"].items():
         t90 = m["seconds_to_90pct_oracle"]
+        at = "; ".join(
+            f"{h} {v['last20s_min_throughput_mbps']:.2f} Mbit/s "
+            f"({v['fraction_of_oracle']:.0%} of oracle)"
+            for h, v in m["horizons"].items()
+        )
         last = m["last20s_min_throughput_mbps"]
         of_flown = (
-            f", {last / flown['min_throughput_mbps']:.0%} of flown oracle"
+            f", {last / flown['min_throughput_mbps']:.0%} of flown oracle at the end"
             if flown is not None and flown["min_throughput_mbps"] > 0
             else ""
         )
+        reach = "not reached" if t90 is None else f"reached after {t90:.0f} s"
         print(
-            f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
-            f"({last / oracle_min:.0%} of oracle{of_flown}), "
-            f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
+            f"{method:>10}: {at}{of_flown}; 90 % of oracle {reach}, "
             f"flew {m['distance_flown_m']:.0f} m"
         )
     print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
     return 0
 
 
+def _evaluate_suite(args: argparse.Namespace) -> int:
+    from fgw_service.jobs import make_backend
+    from fgw_service.policy.scenarios import HELDOUT_SUITE, heldout_suite, load_suite
+    from fgw_service.policy.suite import evaluate_suite
+
+    if args.config is not None:
+        raise SystemExit("fgw-service evaluate: give either a scenario CONFIG or --suite DIR")
+    directory = heldout_suite() if args.suite == HELDOUT_SUITE else Path(args.suite)
+    files = [path for path, _scenario in load_suite(directory)]
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    length = "steady" if args.length_s is None else args.length_s
+    backend = make_backend(args.workers, args.ray)
+
+    def progress(name: str, done: int, total: int) -> None:
+        if not args.quiet:
+            print(f"[{done}/{total}] {name}", file=sys.stderr)
+
+    suite = evaluate_suite(
+        files,
+        args.out,
+        seeds,
+        length_s=length,
+        methods=args.methods,
+        policy_path=args.policy,
+        flown_oracle=False,
+        backend=backend,
+        progress=progress,
+    )
+    for h, agg in suite["summary"].items():
+        parts = [
+            f"{m} {v['mean_fraction_of_oracle']:.1%} (worst {v['worst_fraction_of_oracle']:.1%})"
+            for m, v in agg.items()
+        ]
+        print(f"{h}: mean share of the fresh oracle over {len(files)} scenarios: "
+              + ", ".join(parts))
+    out = Path(args.out)
+    print(f"wrote {out / 'suite.json'}, {out / 'suite.md'} and {out / 'scenarios'}/*/metrics.json")
+    return 0
+
+
 def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate",
-        help="fly the policy and the paper's baselines against the oracle",
-        description="Evaluate a policy (default: the shipped one for the scenario) and the "
-        "scenario's baselines under the same seeds; write metrics.json and PNG figures to DIR.",
+        help="fly the policy, the paper's baselines and relock against the oracle",
+        description="Evaluate a policy (default: the shipped one for the scenario), every paper "
+        "baseline that applies and the closed-loop relock controller under the same seeds; write "
+        "metrics.json and PNG figures to DIR. With --suite, every scenario of a suite directory "
+        "('heldout': the held-out suite in the package), at the steady-state horizon by default; "
+        "writes suite.json, suite.md and each scenario's metrics.json.",
     )
-    p.add_argument("config", help="scenario YAML file")
+    p.add_argument("config", nargs="?", help="scenario YAML file (or --suite DIR)")
+    p.add_argument("--suite", metavar="DIR", help="a directory of scenario files, or 'heldout'")
     p.add_argument("--policy", metavar="MODEL", help="a model.zip from fgw-service train")
     p.add_argument("--no-policy", action="store_true", help="evaluate the baselines only")
-    p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
+    p.add_argument(
+        "--methods",
+        type=_methods,
+        metavar="LIST",
+        help="comma-separated methods among policy, equal_snr, midpoint, centroid, relock "
+        "(default: the policy when there is one, every applicable baseline, relock)",
+    )
+    p.add_argument("--episodes", type=_positive_int, default=1,
+                   help="episodes (seeds) per method (default: %(default)s)")
+    p.add_argument("--first-seed", "--seed", dest="first_seed", type=_non_negative_int,
+                   default=0, help="first evaluation seed (default: %(default)s)")
+    p.add_argument(
+        "--length-s",
+        type=_length,
+        metavar="S",
+        help="episode length in seconds, or 'steady' for the scenario's steady-state horizon "
+        "(default: the paper's episode.length_s; with --suite: steady); figures are read at the "
+        "paper's horizon and at the end",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--no-flown-oracle",
         action="store_true",
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
-        "included; adds a screen and a few env episodes per evaluation seed)",
+        "included; adds a screen and a few env episodes per evaluation seed; never in --suite)",
     )
+    p.add_argument("--workers", type=_positive_int, default=1,
+                   help="--suite: local worker processes (default: %(default)s)")
+    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
+                   help="--suite: run on Ray (a local Ray, or the cluster at ADDRESS)")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_evaluate)
 

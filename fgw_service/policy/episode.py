@@ -3,13 +3,16 @@ flown oracle, training's model selection and the benchmarks.
 
 Owns :func:`run_episode` (the env from the evaluation's fixed start, a controller deciding every
 interval, every balanced node's throughput per second from the topology), the controllers it is
-flown with (:func:`policy_controller`, :func:`baseline_controller`) and the headline window
-:data:`LAST_S`.
+flown with (:func:`policy_controller`, :func:`baseline_controller`), the headline window
+:data:`LAST_S` and the horizons it is read at (:func:`horizons`, :func:`window_throughputs`): one
+steady-state episode gives both the paper's figure (the last 20 s before ``episode.length_s``) and
+the steady-state figure (the last 20 s before its end).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -19,7 +22,16 @@ from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
 from fgw_service.policy.env import PositioningEnv
 
-__all__ = ["LAST_S", "Controller", "baseline_controller", "policy_controller", "run_episode"]
+__all__ = [
+    "LAST_S",
+    "Controller",
+    "baseline_controller",
+    "horizons",
+    "policy_controller",
+    "run_episode",
+    "window_throughputs",
+    "with_length",
+]
 
 #: the headline window: mean throughput over the last 20 s of an episode
 LAST_S = 20.0
@@ -48,8 +60,52 @@ def baseline_controller(baseline: Baseline) -> Controller:
     return act
 
 
-def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[str, Any]:
-    """Fly one evaluation episode (fixed start) and record it second by second."""
+def with_length(scenario: Scenario, length_s: float | None) -> Scenario:
+    """The scenario with episodes of ``length_s`` (``None``: unchanged). Only the episode's end
+    moves: the FAPs' plans, the decision interval and the paper's horizon for reading the
+    figures (:func:`horizons`) are the scenario's."""
+    if length_s is None or float(length_s) == scenario.episode.length_s:
+        return scenario
+    length = float(length_s)
+    if not (math.isfinite(length) and length >= LAST_S):
+        raise ValueError(f"episode length must be at least {LAST_S:g} s, got {length_s!r}")
+    episode = scenario.episode.model_copy(update={"length_s": length})
+    return scenario.model_copy(update={"episode": episode})
+
+
+def horizons(scenario: Scenario, length_s: float) -> dict[str, float]:
+    """The horizons an episode of ``length_s`` is read at: ``paper`` (the scenario's
+    ``episode.length_s``, the paper's episode) when the episode reaches it, and ``steady`` (the
+    episode's end) when it runs longer."""
+    paper = float(scenario.episode.length_s)
+    out = {}
+    if length_s >= paper - 1e-9:
+        out["paper"] = paper
+    if length_s > paper + 1e-9 or not out:
+        out["steady"] = float(length_s)
+    return out
+
+
+def window_throughputs(
+    times_s: Sequence[float], series: Mapping[str, Sequence[float]], end_s: float
+) -> dict[str, float]:
+    """Each node's mean throughput over the :data:`LAST_S` before ``end_s``."""
+    t = np.asarray(times_s, dtype=float)
+    sel = (t > end_s - LAST_S + 1e-9) & (t <= end_s + 1e-9)
+    if not sel.any():
+        raise ValueError(f"no decision in the {LAST_S:g} s before {end_s:g} s")
+    return {n: float(np.mean(np.asarray(v, dtype=float)[sel])) for n, v in series.items()}
+
+
+def run_episode(
+    scenario: Scenario, controller: Controller, seed: int, length_s: float | None = None
+) -> dict[str, Any]:
+    """Fly one evaluation episode (fixed start) and record it second by second.
+
+    ``length_s`` (default: the scenario's ``episode.length_s``) sets where the episode ends;
+    ``horizons`` in the record reads the last-20-s figures at each of :func:`horizons`."""
+    paper_scenario = scenario
+    scenario = with_length(scenario, length_s)
     env = PositioningEnv(scenario, random_start=False)
     obs, info = env.reset(seed=seed)
     assert env.world is not None
@@ -87,8 +143,19 @@ def run_episode(scenario: Scenario, controller: Controller, seed: int) -> dict[s
         for name, p in final.items()
         if name != fgw
     }
+    read_at = horizons(paper_scenario, scenario.episode.length_s)
+    at = {}
+    for name, end in read_at.items():
+        means = window_throughputs(times, series, end)
+        at[name] = {
+            "end_s": end,
+            "last20s_throughput_mbps": means,
+            "last20s_min_throughput_mbps": min(means.values()),
+        }
     return {
         "seed": seed,
+        "length_s": scenario.episode.length_s,
+        "horizons": at,
         "final_position_m": [float(v) for v in fgw_final],
         "final_distances_m": distances,
         "time_s": times,

@@ -11,9 +11,15 @@ bound and the headline; and the flown oracle
 (:func:`~fgw_service.policy.oracle.flown_oracle`), the best cell a straight flight from the
 start can reach with the links' memory, what any go-to-a-cell positioning can achieve.
 
-Owns the evaluation's protocol (methods, seeds, the summary and its references) and its figures;
-one episode is :mod:`fgw_service.policy.episode`'s (re-exported here: ``run_episode``, the
-controllers, ``LAST_S``).
+Methods: the policy (when given), every paper baseline whose rule applies to the scenario
+(:func:`applicable_baselines`) and the closed-loop ``relock`` controller
+(:mod:`fgw_service.policy.relock`). Horizons: an episode of ``length_s`` (default the paper's
+``episode.length_s``; ``"steady"`` for the scenario's steady-state horizon) is read at the paper's
+horizon and, when longer, at its end (``horizons`` in the summary and each run).
+
+Owns the evaluation's protocol (methods, seeds, horizons, the summary and its references) and its
+figures; one episode is :mod:`fgw_service.policy.episode`'s (re-exported here: ``run_episode``,
+the controllers, ``LAST_S``).
 """
 
 from __future__ import annotations
@@ -34,8 +40,10 @@ from fgw_service.policy.episode import (
     LAST_S,
     Controller,
     baseline_controller,
+    horizons,
     policy_controller,
     run_episode,
+    with_length,
 )
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
@@ -43,10 +51,14 @@ from fgw_service.report import NodeMark, plot_series, plot_trajectories
 
 __all__ = [
     "LAST_S",
+    "METHODS",
     "TO_ORACLE_FRACTION",
     "Controller",
+    "applicable_baselines",
     "baseline_controller",
     "evaluate",
+    "evaluation_length",
+    "method_names",
     "policy_controller",
     "run_episode",
     "scenario_baselines",
@@ -66,6 +78,57 @@ def scenario_baselines(scenario: Scenario) -> list[str]:
     if scenario.faps[0].waypoints:
         return ["midpoint"]
     return ["equal_snr"]
+
+
+def applicable_baselines(scenario: Scenario) -> list[str]:
+    """Every paper baseline whose rule makes sense for the scenario: with one FAP the equal-SNR
+    point and the midpoint (which follows a moving FAP at equal distances), with more the
+    centroid of the nodes. The best of them is the baseline a positioning method must beat."""
+    if len(scenario.faps) > 1:
+        return ["centroid"]
+    return ["equal_snr", "midpoint"]
+
+
+#: every method the evaluation knows; ``policy`` needs a model
+METHODS = ("policy", "equal_snr", "midpoint", "centroid", "relock")
+
+
+def method_names(
+    scenario: Scenario, has_policy: bool, methods: Sequence[str] | None = None
+) -> list[str]:
+    """The methods evaluated on a scenario: ``methods`` (default: the policy when there is one,
+    the applicable baselines and ``relock``), each checked to apply."""
+    default = (["policy"] if has_policy else []) + applicable_baselines(scenario) + ["relock"]
+    if methods is None:
+        return default
+    out = []
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"method {m!r} is not one of {', '.join(METHODS)}")
+        if m == "policy" and not has_policy:
+            raise ValueError("method 'policy' needs a policy (--policy MODEL, or a shipped one)")
+        if m in ("equal_snr", "midpoint", "centroid") and m not in applicable_baselines(scenario):
+            raise ValueError(
+                f"baseline {m!r} does not apply to scenario {scenario.name!r} "
+                f"({len(scenario.faps)} FAPs; applicable: "
+                f"{', '.join(applicable_baselines(scenario))})"
+            )
+        if m not in out:
+            out.append(m)
+    return out
+
+
+def evaluation_length(scenario: Scenario, length_s: float | str | None) -> float:
+    """The episode length to evaluate at: the paper's ``episode.length_s`` (``None``), the
+    scenario's steady-state horizon (``"steady"``) or ``length_s`` seconds."""
+    if length_s is None:
+        return float(scenario.episode.length_s)
+    if length_s == "steady":
+        return float(scenario.steady_state_s)
+    value = float(length_s)
+    if not (math.isfinite(value) and value >= LAST_S):
+        raise ValueError(f"length_s must be 'steady' or at least {LAST_S:g} s, got {length_s!r}")
+    return value
 
 
 def seconds_to_fraction(
@@ -89,13 +152,22 @@ def evaluate(
     seed: int = 0,
     progress: Callable[[str], None] | None = None,
     flown_oracle: bool = True,
+    length_s: float | str | None = None,
+    methods: Sequence[str] | None = None,
+    figures: bool = True,
 ) -> dict[str, Any]:
-    """Evaluate the policy (if given) and the scenario's baselines; write metrics and figures.
+    """Evaluate the policy (if given), the applicable baselines and ``relock`` under seeds
+    ``seed .. seed + episodes - 1``; write metrics and figures.
 
-    With ``flown_oracle`` (default) the flown oracle is found too, under the evaluation's
-    seeds (``oracle.flown``, and ``last20s_fraction_of_flown_oracle`` per run)."""
+    ``length_s``: see :func:`evaluation_length`. With ``flown_oracle`` (default) the flown
+    oracle is found too, under the evaluation's seeds and length (``oracle.flown``, and
+    ``last20s_fraction_of_flown_oracle`` per run, read at the episode's end)."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    names = method_names(scenario, model is not None, methods)
+    length = evaluation_length(scenario, length_s)
+    read_at = horizons(scenario, length)
+    flown_scenario = with_length(scenario, length)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda _msg: None)
@@ -107,48 +179,40 @@ def evaluate(
     flown_wall_s = 0.0
     if flown_oracle:
         wall0 = time.monotonic()
-        flown = find_flown_oracle(scenario, seeds, fresh_cell_m=best.cell_m, progress=say)
+        flown = find_flown_oracle(
+            flown_scenario, seeds, fresh_cell_m=best.cell_m, progress=say
+        )
         flown_wall_s = round(time.monotonic() - wall0, 2)
-    methods: dict[str, Controller] = {}
-    if model is not None:
-        methods["policy"] = policy_controller(model)
-    for name in scenario_baselines(scenario):
-        methods[name] = baseline_controller(Baseline(name, scenario))
+    controllers = _controllers(scenario, names, model, flown_scenario, say)
     runs: dict[str, list[dict[str, Any]]] = {}
-    for method, controller in methods.items():
+    for method in names:
         runs[method] = []
         for k in range(episodes):
             say(f"{method}: episode {k + 1}/{episodes}")
-            run = run_episode(scenario, controller, seed=seed + k)
+            run = run_episode(scenario, controllers[method](), seed=seed + k, length_s=length)
             run["seconds_to_90pct_oracle"] = seconds_to_fraction(
                 run["min_throughput_mbps"], run["time_s"], target
             )
-            run["last20s_fraction_of_oracle"] = (
-                run["last20s_min_throughput_mbps"] / best.min_throughput_mbps
-                if best.min_throughput_mbps > 0
-                else math.nan
+            run["last20s_fraction_of_oracle"] = _share(
+                run["last20s_min_throughput_mbps"], best.min_throughput_mbps
             )
+            for h in run["horizons"].values():
+                h["fraction_of_oracle"] = _share(
+                    h["last20s_min_throughput_mbps"], best.min_throughput_mbps
+                )
             if flown is not None:
-                run["last20s_fraction_of_flown_oracle"] = (
-                    run["last20s_min_throughput_mbps"] / flown.min_throughput_mbps
-                    if flown.min_throughput_mbps > 0
-                    else math.nan
+                run["last20s_fraction_of_flown_oracle"] = _share(
+                    run["last20s_min_throughput_mbps"], flown.min_throughput_mbps
                 )
             runs[method].append(run)
-    summary = {
-        method: {
-            "last20s_min_throughput_mbps": float(
-                np.mean([r["last20s_min_throughput_mbps"] for r in rs])
-            ),
-            "seconds_to_90pct_oracle": _mean_or_none([r["seconds_to_90pct_oracle"] for r in rs]),
-            "distance_flown_m": float(np.mean([r["distance_flown_m"] for r in rs])),
-        }
-        for method, rs in runs.items()
-    }
+    summary = {method: _summary(rs, best) for method, rs in runs.items()}
     metrics = {
         "scenario": scenario.name,
         "episodes": episodes,
         "seeds": seeds,
+        "length_s": length,
+        "horizons": read_at,
+        "methods": names,
         "policy": policy_path,
         "oracle": best.as_dict(),
         "summary": summary,
@@ -157,8 +221,58 @@ def evaluate(
     if flown is not None:
         metrics["oracle"]["flown"] = {**flown.as_dict(), "wall_s": flown_wall_s}
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1) + "\n")
-    _figures(scenario, out, best, runs, flown)
+    if figures:
+        _figures(scenario, out, best, runs, flown)
     return metrics
+
+
+def _controllers(
+    scenario: Scenario,
+    names: Sequence[str],
+    model,
+    flown_scenario: Scenario,
+    say: Callable[[str], None],
+) -> dict[str, Callable[[], Controller]]:
+    """A factory per method: a fresh controller for each episode (baselines and ``relock``
+    carry state)."""
+    out: dict[str, Callable[[], Controller]] = {}
+    for name in names:
+        if name == "policy":
+            out[name] = lambda: policy_controller(model)
+        elif name == "relock":
+            from fgw_service.policy.relock import SettledPrior, relock_controller
+
+            say("relock: measuring the settled curves (its prior)")
+            prior = SettledPrior.measure(scenario)
+            out[name] = lambda prior=prior: relock_controller(flown_scenario, prior)
+        else:
+            out[name] = lambda name=name: baseline_controller(Baseline(name, scenario))
+    return out
+
+
+def _share(value: float, reference: float) -> float:
+    return value / reference if reference > 0 else math.nan
+
+
+def _summary(rs: list[dict[str, Any]], best: OracleResult) -> dict[str, Any]:
+    """A method's means over its runs, at the episode's end and at each horizon."""
+    at = {}
+    for h in rs[0]["horizons"]:
+        mins = [r["horizons"][h]["last20s_min_throughput_mbps"] for r in rs]
+        at[h] = {
+            "end_s": rs[0]["horizons"][h]["end_s"],
+            "last20s_min_throughput_mbps": float(np.mean(mins)),
+            "fraction_of_oracle": _share(float(np.mean(mins)), best.min_throughput_mbps),
+            "worst_fraction_of_oracle": _share(float(np.min(mins)), best.min_throughput_mbps),
+        }
+    return {
+        "last20s_min_throughput_mbps": float(
+            np.mean([r["last20s_min_throughput_mbps"] for r in rs])
+        ),
+        "seconds_to_90pct_oracle": _mean_or_none([r["seconds_to_90pct_oracle"] for r in rs]),
+        "distance_flown_m": float(np.mean([r["distance_flown_m"] for r in rs])),
+        "horizons": at,
+    }
 
 
 def _mean_or_none(values: list[float | None]) -> float | None:

@@ -34,10 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from fgw_service.config import Scenario
+from fgw_service.policy.actions import Action
 from fgw_service.policy.geometry import as_xy
 from fgw_service.topology import Topology
 
-__all__ = ["ObservationBuilder", "RawObservation"]
+__all__ = ["ObservationBuilder", "RawObservation", "policy_mismatch"]
 
 LOW, HIGH = -1.0, 2.0
 
@@ -218,3 +219,20 @@ class ObservationBuilder:
             throughputs_mbps if self.include_throughput else None,
             setpoint_m,
         )
+
+
+def policy_mismatch(policy, scenario: Scenario) -> str | None:
+    """Why a trained policy cannot fly ``scenario`` (its observation or action space differs
+    from the scenario's: a policy trained on another scenario), or ``None`` when it fits."""
+    builder = ObservationBuilder.for_scenario(scenario)
+    shape = getattr(getattr(policy, "observation_space", None), "shape", None)
+    if shape is not None and tuple(shape) != (builder.size,):
+        return (
+            f"policy: it observes vectors of shape {tuple(shape)}, scenario {scenario.name!r} "
+            f"gives {builder.size} values ({', '.join(builder.names)}): a policy trained on "
+            "another scenario?"
+        )
+    n = getattr(getattr(policy, "action_space", None), "n", None)
+    if n is not None and int(n) != len(Action):
+        return f"policy: it chooses among {int(n)} actions, the FGW has {len(Action)}"
+    return None

@@ -44,7 +44,7 @@ import numpy as np
 from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
-from fgw_service.policy.observation import ObservationBuilder
+from fgw_service.policy.observation import ObservationBuilder, policy_mismatch
 from fgw_service.policy.rewards import BalanceReward
 from fgw_service.service.mavlink import GUIDED, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
@@ -142,14 +142,9 @@ class Service:
         self.shim = ActionShim.for_scenario(s)
         self.reward = BalanceReward(s, self.topology)
         self.fence = Geofence.for_scenario(s)
-        space = getattr(policy, "observation_space", None)
-        shape = getattr(space, "shape", None)
-        if shape is not None and tuple(shape) != (self.builder.size,):
-            raise ValueError(
-                f"policy: it observes vectors of shape {tuple(shape)}, scenario {s.name!r} gives "
-                f"{self.builder.size} values ({', '.join(self.builder.names)}): a policy trained "
-                "on another scenario?"
-            )
+        mismatch = policy_mismatch(policy, s)
+        if mismatch is not None:
+            raise ValueError(mismatch)
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
         if not self.fence.min_z_m <= self.altitude_m <= self.fence.max_z_m:
             raise ValueError(
