@@ -21,6 +21,7 @@ from fgw_service.config import Scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.baselines import Baseline
 from fgw_service.policy.env import PositioningEnv
+from fgw_service.policy.flights import flight_record
 
 __all__ = [
     "LAST_S",
@@ -98,12 +99,19 @@ def window_throughputs(
 
 
 def run_episode(
-    scenario: Scenario, controller: Controller, seed: int, length_s: float | None = None
+    scenario: Scenario,
+    controller: Controller,
+    seed: int,
+    record_flight: bool = False,
+    length_s: float | None = None,
 ) -> dict[str, Any]:
     """Fly one evaluation episode (fixed start) and record it second by second.
 
     ``length_s`` (default: the scenario's ``episode.length_s``) sets where the episode ends;
-    ``horizons`` in the record reads the last-20-s figures at each of :func:`horizons`."""
+    ``horizons`` in the record reads the last-20-s figures at each of :func:`horizons`.
+    With ``record_flight`` the result also holds ``"flight"``: every node's position and every
+    link's distance at each of the World's samples (:func:`~fgw_service.policy.flights.
+    flight_record`), what a replay in another simulator needs."""
     paper_scenario = scenario
     scenario = with_length(scenario, length_s)
     env = PositioningEnv(scenario, random_start=False)
@@ -114,7 +122,7 @@ def run_episode(
     topo = env.world.topology
     fgw = topo.fgw.name
     times, fgw_path, setpoints, actions, per_node = [], [], [], [], []
-    link_tput, snrs, rewards = [], [], []
+    link_tput, snrs, rewards, paths = [], [], [], []
     flown = 0.0
     done = False
     while not done:
@@ -130,6 +138,8 @@ def run_episode(
         link_tput.append(info["link_throughputs_mbps"])
         snrs.append(info["receiver_snrs_db"])
         rewards.append(info["paper_reward"])
+        if record_flight:
+            paths.append(info["path_m"])
     env.close()
     nodes = list(per_node[0])
     series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
@@ -152,7 +162,7 @@ def run_episode(
             "last20s_throughput_mbps": means,
             "last20s_min_throughput_mbps": min(means.values()),
         }
-    return {
+    out = {
         "seed": seed,
         "length_s": scenario.episode.length_s,
         "horizons": at,
@@ -171,3 +181,6 @@ def run_episode(
         "receiver_snrs_db": snrs,
         "rewards": rewards,
     }
+    if record_flight:
+        out["flight"] = flight_record(topo, paths)
+    return out

@@ -4,7 +4,8 @@
 ``docs/evaluation.md``) and PNG figures: ``trajectories.png`` (every method's FGW path on the
 venue with the nodes, the oracle cell and the flown oracle's cell) and
 ``throughput_<method>.png`` (each balanced node's throughput per second), as the paper's
-Figs. 5-7.
+Figs. 5-7, and ``flights.json.gz`` (:mod:`fgw_service.policy.flights`: every node's position
+and every link's distance at each of the World's samples, for ``fgw-service replay``).
 
 Two references: the (fresh) oracle, every link settled from scratch at the best cell, the upper
 bound and the headline; and the flown oracle
@@ -45,8 +46,11 @@ from fgw_service.policy.episode import (
     run_episode,
     with_length,
 )
+from fgw_service.policy.flights import write_flights
 from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
+from fgw_service.policy.train import check_policy_fits
+from fgw_service.progress import Progress, as_progress
 from fgw_service.report import NodeMark, plot_series, plot_trajectories
 
 __all__ = [
@@ -150,7 +154,7 @@ def evaluate(
     policy_path: str | None = None,
     episodes: int = 1,
     seed: int = 0,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | Callable[[str], None] | None = None,
     flown_oracle: bool = True,
     length_s: float | str | None = None,
     methods: Sequence[str] | None = None,
@@ -161,16 +165,21 @@ def evaluate(
 
     ``length_s``: see :func:`evaluation_length`. With ``flown_oracle`` (default) the flown
     oracle is found too, under the evaluation's seeds and length (``oracle.flown``, and
-    ``last20s_fraction_of_flown_oracle`` per run, read at the episode's end)."""
+    ``last20s_fraction_of_flown_oracle`` per run, read at the episode's end). A ``model``
+    trained for other spaces than the scenario's is a ValueError before any search.
+    ``progress`` hears the searches as stages and each episode flown
+    (:mod:`fgw_service.progress`; a ``say(str)`` callback gets them as lines)."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if model is not None:
+        check_policy_fits(model, scenario, name=f"policy {policy_path or ''}".rstrip())
     names = method_names(scenario, model is not None, methods)
     length = evaluation_length(scenario, length_s)
     read_at = horizons(scenario, length)
     flown_scenario = with_length(scenario, length)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    say = progress or (lambda _msg: None)
+    say = as_progress(progress)
     say("oracle: searching the grid")
     best: OracleResult = oracle(scenario, seed=seed)
     target = TO_ORACLE_FRACTION * best.min_throughput_mbps
@@ -185,11 +194,17 @@ def evaluate(
         flown_wall_s = round(time.monotonic() - wall0, 2)
     controllers = _controllers(scenario, names, model, flown_scenario, say)
     runs: dict[str, list[dict[str, Any]]] = {}
+    flights: dict[str, list[dict[str, Any]]] = {}  # what each link saw: flights.json.gz
+    say.start(len(names) * episodes, "episodes", label="evaluate")
     for method in names:
         runs[method] = []
         for k in range(episodes):
-            say(f"{method}: episode {k + 1}/{episodes}")
-            run = run_episode(scenario, controllers[method](), seed=seed + k, length_s=length)
+            run = run_episode(
+                scenario, controllers[method](), seed=seed + k, record_flight=True,
+                length_s=length,
+            )
+            flights.setdefault(method, []).append({"seed": seed + k, **run.pop("flight")})
+            say.advance(note=f"{method} {k + 1}/{episodes}")
             run["seconds_to_90pct_oracle"] = seconds_to_fraction(
                 run["min_throughput_mbps"], run["time_s"], target
             )
@@ -205,6 +220,7 @@ def evaluate(
                     run["last20s_min_throughput_mbps"], flown.min_throughput_mbps
                 )
             runs[method].append(run)
+    say.close()
     summary = {method: _summary(rs, best) for method, rs in runs.items()}
     metrics = {
         "scenario": scenario.name,
@@ -220,6 +236,7 @@ def evaluate(
     }
     if flown is not None:
         metrics["oracle"]["flown"] = {**flown.as_dict(), "wall_s": flown_wall_s}
+    write_flights(out, scenario, flights)
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1) + "\n")
     if figures:
         _figures(scenario, out, best, runs, flown)

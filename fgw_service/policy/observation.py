@@ -221,18 +221,22 @@ class ObservationBuilder:
         )
 
 
-def policy_mismatch(policy, scenario: Scenario) -> str | None:
+def policy_mismatch(policy, scenario: Scenario, name: str = "policy") -> str | None:
     """Why a trained policy cannot fly ``scenario`` (its observation or action space differs
-    from the scenario's: a policy trained on another scenario), or ``None`` when it fits."""
+    from the scenario's env: a policy trained on another scenario), in one line naming it as
+    ``name``; ``None`` when it fits."""
     builder = ObservationBuilder.for_scenario(scenario)
     shape = getattr(getattr(policy, "observation_space", None), "shape", None)
     if shape is not None and tuple(shape) != (builder.size,):
         return (
-            f"policy: it observes vectors of shape {tuple(shape)}, scenario {scenario.name!r} "
+            f"{name}: it observes vectors of shape {tuple(shape)}, scenario {scenario.name!r} "
             f"gives {builder.size} values ({', '.join(builder.names)}): a policy trained on "
             "another scenario?"
         )
     n = getattr(getattr(policy, "action_space", None), "n", None)
     if n is not None and int(n) != len(Action):
-        return f"policy: it chooses among {int(n)} actions, the FGW has {len(Action)}"
+        return (
+            f"{name}: it chooses among {int(n)} actions, scenario {scenario.name!r}'s env has "
+            f"{len(Action)} ({', '.join(a.name for a in Action)})"
+        )
     return None

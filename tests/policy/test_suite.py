@@ -91,7 +91,7 @@ def test_suite_evaluation_writes_one_table_and_one_json(tmp_path, capsys) -> Non
             shares = {m: v[h]["fraction_of_oracle"] for m, v in row["methods"].items()}
             baselines = {m: v for m, v in shares.items() if m != "relock"}
             assert row["best_baseline"][h]["fraction_of_oracle"] == max(baselines.values())
-            for m, v in row["methods"].items():
+            for v in row["methods"].values():
                 assert len(v[h]["per_seed_fraction_of_oracle"]) == 2
                 assert v[h]["worst_fraction_of_oracle"] == min(v[h]["per_seed_fraction_of_oracle"])
         on_disk = json.loads((out / "scenarios" / path.stem / "metrics.json").read_text())

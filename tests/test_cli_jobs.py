@@ -1,0 +1,68 @@
+"""The long jobs' commands as a user meets them: ``evaluate`` refuses another scenario's policy at
+once and in one line, and shows its progress as ``train`` does (a bar with counts and time left);
+its summary reads as English."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from fgw_service.cli import main
+from fgw_service.policy import evaluate as evaluate_module
+from fgw_service.policy.oracle import OracleResult
+from tests.conftest import CONFIGS, REPO
+
+
+def _short(tmp_path, name: str = "asymmetric", length_s: float = 25) -> str:
+    data = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text(encoding="utf-8"))
+    data["episode"]["length_s"] = length_s
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return str(path)
+
+
+def test_evaluate_with_another_scenarios_policy_fails_at_once(tmp_path, monkeypatch, capsys):
+    def no_search(*_a, **_k):
+        raise AssertionError("the oracle was searched before the policy was checked")
+
+    monkeypatch.setattr(evaluate_module, "oracle", no_search)
+    foreign = REPO / "fgw_service" / "policies" / "two_faps.zip"
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    assert main(["evaluate", cfg, "--policy", str(foreign), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert str(foreign) in err and "'asymmetric'" in err and "another scenario" in err
+    # the library says the same before any search
+    from fgw_service.config import load_scenario
+    from fgw_service.policy.train import load_policy
+
+    model = load_policy(foreign)
+    with pytest.raises(ValueError, match="another scenario"):
+        evaluate_module.evaluate(load_scenario(cfg), tmp_path, model=model)
+
+
+def _fixed_oracle(scenario, seed=0) -> OracleResult:
+    """A stand-in for the grid search (its numbers are not what these tests look at)."""
+    return OracleResult(
+        cell_m=(300.0, 425.0), min_throughput_mbps=17.0, throughputs_mbps={"fgw": 17, "fap": 17},
+        reward_cell_m=(300.0, 425.0), reward_cell_min_throughput_mbps=17.0,
+        reward_cell_reward=1.0, nodes=["fgw", "fap"], plateau_cells=1,
+    )
+
+
+def test_evaluate_shows_a_progress_bar_and_plain_words(tmp_path, monkeypatch, capsys) -> None:
+    monkeypatch.setattr(evaluate_module, "oracle", _fixed_oracle)
+    cfg = _short(tmp_path)
+    out = tmp_path / "out"
+    args = ["evaluate", cfg, "--no-policy", "--no-flown-oracle", "--episodes", "2"]
+    assert main([*args, "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "oracle: searching the grid" in captured.err
+    assert "2/2" in captured.err and "episodes" in captured.err  # tqdm's count
+    assert "100%" in captured.err and "<00:00" in captured.err  # its share and time left
+    assert "after never" not in captured.out
+    assert "never reached 90 % of oracle" in captured.out or "reached 90 % of oracle after" in (
+        captured.out
+    )
+    assert main([*args, "--out", str(out), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
