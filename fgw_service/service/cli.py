@@ -25,10 +25,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from fgw_service.service.metrics import IfaceMetrics
 
         IfaceMetrics(scenario)  # a missing iface_links block: one line, exit 2
-    policy_path = args.policy or shipped_policy(scenario.name)
-    policy = load_policy(policy_path)
+    if args.controller == "relock":
+        if args.policy is not None:
+            raise ValueError("--policy: not used with --controller relock (it needs no policy)")
+        from fgw_service.policy.relock import RelockController
+
+        policy = RelockController(scenario)  # measures its prior: a few seconds per link
+        flying = "controller relock (closed loop, no policy)"
+    else:
+        policy_path = args.policy or shipped_policy(scenario.name)
+        policy = load_policy(policy_path, scenario)
+        flying = f"policy {policy_path}"
     print(
-        f"fgw-service run: scenario {scenario.name}, policy {policy_path}, "
+        f"fgw-service run: scenario {scenario.name}, {flying}, "
         f"vehicles {', '.join(endpoints)}; record in {Path(args.log) / 'flight.jsonl'}",
         flush=True,
     )
@@ -107,6 +116,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file (its 'service' block: docs/service.md)")
     p.add_argument("--policy", metavar="MODEL", help="a model.zip (default: the shipped one)")
+    p.add_argument(
+        "--controller",
+        choices=("policy", "relock"),
+        default="policy",
+        help="what decides the moves: the trained policy, or relock, the closed-loop rate-lock "
+        "controller (no policy file; docs/policy.md)",
+    )
     p.add_argument(
         "--fgw",
         metavar="URL",

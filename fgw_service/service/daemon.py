@@ -102,6 +102,22 @@ class Policy(Protocol):
         ...
 
 
+class Controller(Protocol):
+    """A closed-loop controller the daemon can fly instead of a policy
+    (:class:`fgw_service.policy.relock.RelockController`): the next action from the time, the
+    FGW's setpoint, every node's position and each link's throughput over the last interval."""
+
+    def decide(
+        self,
+        time_s: float,
+        setpoint_m: Sequence[float],
+        positions_m: Any,
+        link_mbps: Sequence[float] | None,
+    ) -> int:
+        """The action for this decision."""
+        ...
+
+
 class _Liveness:
     """One vehicle's connection bookkeeping (wall clock)."""
 
@@ -124,7 +140,8 @@ class Service:
 
     Args:
         scenario: the validated scenario (its ``service`` block holds the daemon's settings).
-        policy: a loaded policy (``predict(obs, deterministic=True)``).
+        policy: a loaded policy (``predict(obs, deterministic=True)``), or a closed-loop
+            :class:`Controller` (``decide``: ``fgw-service run --controller relock``).
         links: one :class:`VehicleLink` per UAV, the FGW first, then the FAPs in order.
         record: the flight record to write.
         metrics: ``sitl``, ``model`` or ``iface`` (default: ``service.metrics``).
@@ -163,7 +180,10 @@ class Service:
         self.shim = ActionShim.for_scenario(s)
         self.reward = BalanceReward(s, self.topology)
         self.fence = Geofence.for_scenario(s)
-        mismatch = policy_mismatch(policy, s)
+        #: a closed-loop controller (``decide``) rather than a policy (``predict``)
+        self.closed_loop = callable(getattr(policy, "decide", None))
+        self._controller_seen = 0  # the controller's events already recorded
+        mismatch = None if self.closed_loop else policy_mismatch(policy, s)
         if mismatch is not None:
             raise ValueError(mismatch)
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
@@ -319,6 +339,8 @@ class Service:
 
     def _warm_up_policy(self) -> None:
         """One throw-away inference so the first real one is not torch's slow first call."""
+        if self.closed_loop:
+            return
         obs = np.zeros(self.builder.size, dtype=np.float32)
         self.policy.predict(obs, deterministic=True)
 
@@ -749,7 +771,11 @@ class Service:
         fgw = positions[self.topology.fgw.name]
         obs, raw = self.builder.from_positions(positions, tput, self.shim.setpoint_m)
         t0 = time.perf_counter()
-        action, _ = self.policy.predict(obs, deterministic=True)
+        if self.closed_loop:
+            action = self.policy.decide(t_s, self.shim.setpoint_m, positions, tput)
+            self._controller_events()
+        else:
+            action, _ = self.policy.predict(obs, deterministic=True)
         inference_ms = (time.perf_counter() - t0) * 1e3
         self.inference_ms.append(inference_ms)
         action = int(np.asarray(action).reshape(-1)[0])
@@ -786,6 +812,16 @@ class Service:
         )
         if self.view is not None:
             self.view.decision(line, self.names)
+
+    def _controller_events(self) -> None:
+        """A closed-loop controller's new events (its plan, each judgement and dip) into the
+        record as ``controller`` lines, so a flight shows why the FGW went where it did."""
+        events = getattr(self.policy, "events", None)
+        if not isinstance(events, list):
+            return
+        for event in events[self._controller_seen :]:
+            self.record.write("controller", **event)
+        self._controller_seen = len(events)
 
     def _refused(self, setpoint: np.ndarray, reason: str) -> None:
         self.refusals += 1

@@ -474,3 +474,30 @@ def test_a_setpoint_outside_the_geofence_never_reaches_the_sitl(tmp_path, sitl_f
     ]
     xs = [r["vehicles"][0]["position_m"][0] for r in rec]
     assert max(xs) < 501.0 and min(xs) > 499.0  # the FGW never moved towards the refused point
+
+
+def test_relock_flies_the_sitl_closed_loop_without_a_policy(tmp_path, sitl_factory):
+    """``fgw-service run --controller relock``'s path: the closed-loop controller decides from
+    the telemetry and the SITL's radio, flies its planned route to its target, judges its links
+    there and records why (``controller`` lines: the plan, each judgement, each dip)."""
+    from fgw_service.policy.relock import RelockController
+
+    scenario, path = scenario_with("asymmetric", tmp_path)
+    sitl = sitl_factory(path, 2, speedup=10.0)
+    ctrl = RelockController(scenario)
+    daemon = DaemonThread(scenario, ctrl, sitl.endpoints(), tmp_path / "log", duration_s=150)
+    reason = daemon.join(timeout_s=120)
+    assert reason.startswith("flew 150 decisions"), reason
+    lines = daemon.lines()
+    said = [x for x in lines if x["type"] == "controller"]
+    assert said and said[0]["event"] == "plan", said[:1]
+    judged = [x for x in said if x["event"] == "judge"]
+    assert judged, [x["event"] for x in said]
+    decisions = {round(d["t_s"]): d for d in daemon.decisions()}
+    target = np.asarray(ctrl.target_m)
+    for j in judged:  # judged only at the target, hovering, with the SITL's measurements
+        d = decisions[round(j["t_s"])]
+        assert np.linalg.norm(np.asarray(d["positions_m"]["fgw"][:2]) - target) <= 10.0
+        assert j["decision"] in ("hold", "dip")
+        assert len(j["measured_mbps"]) == 2 and min(j["settled_mbps"]) > 0
+    assert all(d["sent"] for d in decisions.values())
