@@ -207,10 +207,14 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fgw_service.policy.sweep import run_sweep
+    from fgw_service.progress import Bar, Progress
 
     scenario = load_scenario(args.config)
-    result = run_sweep(scenario, args.out, seed=args.seed)
-    print(f"swept {len(result['rows'])} positions: wrote {Path(args.out)}/sweep.csv and figures")
+    progress = Progress() if args.quiet else Bar()
+    result = run_sweep(scenario, args.out, seed=args.seed, progress=progress)
+    print(f"swept {len(result['rows'])} positions; wrote:")
+    for path in result["files"]:
+        print(f"  {path}")
     return 0
 
 
@@ -224,6 +228,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("config", help="scenario YAML file with a 'sweep' block")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--seed", type=non_negative_int, default=0, help="radio seed")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
 

@@ -90,3 +90,28 @@ def test_train_resume_says_whether_it_resumes(tmp_path, monkeypatch, capsys) -> 
     assert main(["train", cfg, "--out", str(out), "--resume", "--quiet"]) == 0
     err = capsys.readouterr().err
     assert "resuming from" in err and "step_2000.zip" in err and "from scratch" not in err
+
+
+def test_sweep_names_its_files_shows_progress_and_draws_against_position(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    from fgw_service.policy import sweep as sweep_module
+
+    drawn = []
+    real = sweep_module.plot_series
+
+    def spy(path, x, series, xlabel, ylabel, **kw):
+        drawn.append((x, xlabel))
+        return real(path, x, series, xlabel, ylabel, **kw)
+
+    monkeypatch.setattr(sweep_module, "plot_series", spy)
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(CONFIGS / "sweep.yaml"), "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    for name in ("sweep.csv", "sweep.json", "sweep_throughput.png", "sweep_snr.png"):
+        assert str(out / name) in captured.out and (out / name).is_file(), name
+    assert "39/39" in captured.err and "positions" in captured.err  # the bar, as train's
+    # against the FGW's position on the diagonal (25 .. 975 m), as the paper's Figs. 3-4
+    assert len(drawn) == 2
+    for x, xlabel in drawn:
+        assert x[0] == 25.0 and x[-1] == 975.0 and "position" in xlabel and "time" not in xlabel

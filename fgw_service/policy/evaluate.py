@@ -43,7 +43,7 @@ from fgw_service.policy.oracle import FlownOracleResult, OracleResult, oracle
 from fgw_service.policy.oracle import flown_oracle as find_flown_oracle
 from fgw_service.policy.train import check_policy_fits
 from fgw_service.progress import Progress, as_progress
-from fgw_service.report import NodeMark, plot_series, plot_trajectories
+from fgw_service.report import NodeMark, node_colors, plot_series, plot_trajectories
 
 __all__ = [
     "LAST_S",
@@ -188,36 +188,69 @@ def _figures(
     flown: FlownOracleResult | None = None,
 ) -> None:
     s = scenario
+    colors = node_colors({n.name: n.role.value for n in s.nodes})
     marks = [NodeMark(s.backhaul.name, tuple(s.backhaul.position_m[:2]), "backhaul")]
     for fap in s.faps:
         marks.append(NodeMark(fap.name, s.final_position3_m(fap)[:2], "fap"))
     marks.append(NodeMark("oracle", best.cell_m, "oracle"))
-    hlines = {"oracle min": best.min_throughput_mbps}
+    hlines = {"oracle (min over nodes)": best.min_throughput_mbps}
     if flown is not None:
         marks.append(NodeMark("flown oracle", flown.cell_m, "flown_oracle"))
-        hlines["flown oracle min"] = flown.min_throughput_mbps
-    tracks = {m: np.asarray(rs[0]["fgw_path_m"]) for m, rs in runs.items()}
+        hlines["flown oracle (min over nodes)"] = flown.min_throughput_mbps
+    tracks = {method_label(m): np.asarray(rs[0]["fgw_path_m"]) for m, rs in runs.items()}
+    styles: dict[str, dict[str, Any]] = {}
     for fap in s.faps:
         if fap.waypoints:
-            tracks[f"{fap.name} (waypoints)"] = np.asarray(
+            label = f"{fap.name}'s waypoints"
+            tracks[label] = np.asarray(
                 [fap.position_m[:2]] + [w.position_m[:2] for w in fap.waypoints]
             )
+            styles[label] = {"color": colors[fap.name], "ls": "--", "lw": 1.0, "ends": False}
     plot_trajectories(
         out / "trajectories.png",
         s.venue.width_m,
         s.venue.height_m,
         tracks,
         marks,
-        title=f"{s.name}: FGW trajectories",
+        title=f"{s.name}: the FGW's path under each method",
+        styles=styles,
+    )
+    # one y scale for every method's panel, from 0, so that the panels compare at a glance
+    top = max(
+        [max((max(v) for v in rs[0]["throughput_mbps"].values()), default=0.0)
+         for rs in runs.values()] + list(hlines.values())
     )
     for method, rs in runs.items():
         run = rs[0]
+        end = float(run["time_s"][-1])
         plot_series(
             out / f"throughput_{method}.png",
             run["time_s"],
             run["throughput_mbps"],
             "time (s)",
-            "throughput (Mbit/s)",
-            title=f"{s.name}: {method}",
+            "throughput per balanced node (Mbit/s)",
+            title=f"{s.name}: {method_label(method)}, seed {run['seed']}",
             hlines=hlines,
+            styles={  # dashes too, so that a node's line under another still shows
+                n: {"color": colors.get(n, "0.3"), "ls": _DASHES[i % len(_DASHES)]}
+                for i, n in enumerate(run["throughput_mbps"])
+            },
+            ylim=(0.0, 1.08 * top if top > 0 else 1.0),
+            span=(max(0.0, end - LAST_S), end, f"last {LAST_S:g} s (the headline's window)"),
         )
+
+
+_DASHES = ("-", "--", "-.", ":")
+
+#: how the figures name the methods (the paper's baselines said to be so)
+_METHOD_LABELS = {
+    "policy": "policy (DQN)",
+    "equal_snr": "equal SNR (paper's baseline)",
+    "midpoint": "midpoint (paper's baseline)",
+    "centroid": "centroid (paper's baseline)",
+}
+
+
+def method_label(method: str) -> str:
+    """A method's name as a reader of the paper knows it."""
+    return _METHOD_LABELS.get(method, method.replace("_", " "))

@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,21 +23,29 @@ import numpy as np
 
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
-from fgw_service.report import plot_series
+from fgw_service.progress import Progress, as_progress
+from fgw_service.report import node_colors, plot_series
 from fgw_service.topology import Topology
 from fgw_service.world import SAMPLE_INTERVAL_S, make_link
 
 __all__ = ["run_sweep"]
 
 
-def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[str, Any]:
-    """Run the sweep; write ``sweep.csv``, ``sweep.json`` and the two figures into ``out_dir``."""
+def run_sweep(
+    scenario: Scenario,
+    out_dir: str | Path,
+    seed: int = 0,
+    progress: Progress | Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run the sweep; write ``sweep.csv``, ``sweep.json`` and the two figures into ``out_dir``
+    (their paths in the result's ``files``). ``progress`` hears each position swept."""
     sw = scenario.sweep
     if sw is None:
         raise ValueError(f"scenario {scenario.name!r} has no 'sweep' block to run")
     s = scenario
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    say = as_progress(progress)
     rng = np.random.default_rng(seed)
     topo = Topology.from_scenario(s)
     links = [make_link(topo, i, int(rng.integers(2**31))) for i in range(len(topo.links))]
@@ -47,6 +56,7 @@ def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[st
     n_samples = max(1, int(round(sw.dwell_s / SAMPLE_INTERVAL_S)))
     receivers = topo.receivers
     rows = []
+    say.start(sw.steps, "positions", label="sweep")
     for k in range(sw.steps):
         fgw = where[topo.fgw.name] = start + k * step
         row: dict[str, Any] = {"t_s": round((k + 1) * sw.dwell_s, 6), "x_m": fgw[0], "y_m": fgw[1]}
@@ -58,24 +68,62 @@ def run_sweep(scenario: Scenario, out_dir: str | Path, seed: int = 0) -> dict[st
             row[f"{rx}_snr_db"] = round(rep.mean_snr_db, 3)
             row[f"{rx}_mcs"] = rep.dominant_mcs
         rows.append(row)
+        say.advance(note=f"FGW at ({fgw[0]:g}, {fgw[1]:g}) m")
+    say.close()
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
     writer.writeheader()
     writer.writerows(rows)
-    atomic_write_text(out / "sweep.csv", buf.getvalue())
-    t = [r["t_s"] for r in rows]
-    for quantity, column, label in (
-        ("throughput", "throughput_mbps", "throughput (Mbit/s)"),
-        ("snr", "snr_db", "SNR (dB)"),
-    ):
-        plot_series(
-            out / f"sweep_{quantity}.png",
-            t,
-            {rx: [r[f"{rx}_{column}"] for r in rows] for rx in receivers},
-            "time (s)",
-            label,
-            title=f"{s.name}: {label.split(' (')[0]} per node along the sweep",
-        )
+    files = [atomic_write_text(out / "sweep.csv", buf.getvalue())]
+    files += _figures(s, topo, rows, out)
     result = {"scenario": s.name, "seed": seed, "rows": rows}
-    atomic_write_text(out / "sweep.json", json.dumps(result, indent=1) + "\n")
-    return result
+    files.insert(1, atomic_write_text(out / "sweep.json", json.dumps(result, indent=1) + "\n"))
+    return {**result, "files": files}
+
+
+def _figures(s: Scenario, topo: Topology, rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    """Throughput and SNR per node against the FGW's position along the sweep, as the paper's
+    Figs. 3-4 read: on the diagonal, the FGW's x (= y); else the distance along the sweep."""
+    sw = s.sweep
+    assert sw is not None
+    diagonal = sw.start_m[0] == sw.start_m[1] and sw.step_m[0] == sw.step_m[1]
+    if diagonal:
+        x = [float(r["x_m"]) for r in rows]
+        xlabel = "FGW position on the diagonal, x = y (m)"
+    else:
+        x = [k * float(np.hypot(*sw.step_m)) for k in range(len(rows))]
+        xlabel = f"FGW position: distance along the sweep from ({sw.start_m[0]:g}, " + (
+            f"{sw.start_m[1]:g}) m (m)"
+        )
+    roles = {n.name: n.role.value for n in topo.nodes}
+    colors = node_colors(roles)
+    sources = dict(zip(topo.receivers, (link.source for link in topo.links), strict=True))
+    label = {rx: f"{rx} (from {sources[rx]})" for rx in topo.receivers}
+    styles = {label[rx]: {"color": colors[rx], "marker": "o", "ms": 2.5} for rx in topo.receivers}
+    vlines = {}
+    if len(topo.receivers) == 2:  # where the two hops are equally long: the SNR curves cross
+        a, b = topo.receivers
+        gap = [abs(r[f"{a}_distance_m"] - r[f"{b}_distance_m"]) for r in rows]
+        k = int(np.argmin(gap))
+        if 0 < k < len(rows) - 1:
+            vlines["both hops equally long"] = x[k]
+    paths = []
+    per_position = f"{sw.dwell_s:g} s at each position; the links keep their state"
+    for quantity, column, ylabel, what in (
+        ("throughput", "throughput_mbps", "throughput received (Mbit/s)", "throughput"),
+        ("snr", "snr_db", "SNR at the receiver (dB)", "SNR"),
+    ):
+        paths.append(
+            plot_series(
+                out / f"sweep_{quantity}.png",
+                x,
+                {label[rx]: [r[f"{rx}_{column}"] for r in rows] for rx in topo.receivers},
+                xlabel,
+                ylabel,
+                title=f"{s.name}: {what} per node along the sweep\n"
+                f"({per_position})",
+                styles=styles,
+                vlines=vlines,
+            )
+        )
+    return paths

@@ -212,7 +212,8 @@ class Service:
         self, event: str, detail: str = "", level: int = logging.INFO, **extra: Any
     ) -> None:
         t = self.links[0].state.time_boot_s
-        log.log(level, "%s: %s", event, detail)
+        # marked, so that a console already showing the live view does not print it twice
+        log.log(level, "%s: %s", event, detail, extra={"fgw_event": event})
         self.record.event(event, detail, t_s=t, phase=self.phase.value, **extra)
         if self.view is not None:
             self.view.event(event, detail)

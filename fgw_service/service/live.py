@@ -85,8 +85,12 @@ class LiveView:
         else:
             self._print(text)
 
+    def shows(self, event: str) -> bool:
+        """Whether :meth:`event` prints ``event`` (quiet mode keeps only the loud ones)."""
+        return not self.quiet or event in _LOUD_EVENTS
+
     def event(self, event: str, detail: str) -> None:
         """Show an event on its own line (in quiet mode only those a person must see)."""
-        if self.quiet and event not in _LOUD_EVENTS:
+        if not self.shows(event):
             return
         self._print(f"[{event}] {detail}")

@@ -9,7 +9,7 @@ import logging
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -27,6 +27,7 @@ __all__ = [
     "build_service",
     "run_service",
     "setup_logging",
+    "log_events_once",
     "RunResult",
 ]
 
@@ -102,6 +103,37 @@ def setup_logging(log_dir: Path, verbose: bool = False) -> None:
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
 
 
+class _ShownLive(logging.Filter):
+    """Drops the daemon's event records that the live view prints already (the daemon marks
+    them ``fgw_event``), so that the console shows each event once; the log file keeps all."""
+
+    def __init__(self, view: LiveView) -> None:
+        super().__init__()
+        self.view = view
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        event = getattr(record, "fgw_event", None)
+        return event is None or not self.view.shows(event)
+
+
+def log_events_once(view: LiveView) -> Callable[[], None]:
+    """Keep the console's log handlers (``setup_logging``'s stderr one) from repeating what
+    ``view`` shows; returns the function that undoes it."""
+    shown = _ShownLive(view)
+    handlers = [
+        h for h in logging.getLogger("fgw_service").handlers
+        if getattr(h, "_fgw_service", False) and not isinstance(h, logging.FileHandler)
+    ]
+    for h in handlers:
+        h.addFilter(shown)
+
+    def undo() -> None:
+        for h in handlers:
+            h.removeFilter(shown)
+
+    return undo
+
+
 def build_service(
     scenario: Scenario,
     policy: Any,
@@ -173,6 +205,7 @@ def run_service(
         scenario, policy, endpoints, log_dir, metrics, quiet, stream, append=append
     )
     record = service.record
+    undo_filter = log_events_once(service.view) if service.view is not None else None
     previous: dict[int, Any] = {}
     signalled: list[str] = []
     if handle_signals:
@@ -187,6 +220,8 @@ def run_service(
         reason = service.run(duration_s=duration_s)
     finally:
         record.close()
+        if undo_filter is not None:
+            undo_filter()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     ms = service.inference_ms
