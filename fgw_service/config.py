@@ -41,11 +41,11 @@ from pydantic import (
     model_validator,
 )
 
-from fgw_service.flight.settings import FlightLimits
+from fgw_service.flight.fields import field_annotation
+from fgw_service.flight.frames import GeoFrame
+from fgw_service.flight.settings import FlightLimits, Venue, Waypoint, WindSettings
 from fgw_service.radio import defaults as rd
 from fgw_service.topology import Role, check_links, check_nodes
-
-_FLIGHT = FlightLimits()
 
 __all__ = [
     "ConfigError",
@@ -89,32 +89,11 @@ PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegativeFloat = Annotated[float, Field(ge=0)]
 
 
-class Home(_Strict):
-    """The geodetic point at the venue's origin (x = 0, y = 0, ground level)."""
+#: the geodetic point at the venue's origin (x = 0, y = 0, ground level): the flight room's frame
+Home = GeoFrame
 
-    lat_deg: float = Field(41.1780, ge=-90, le=90)
-    lon_deg: float = Field(-8.5980, ge=-180, le=180)
-    alt_m: FiniteFloat = 0.0
-
-
-class Venue(_Strict):
-    """The rectangle the UAVs may fly in: x in [0, width_m] east, y in [0, height_m] north."""
-
-    width_m: PositiveFloat = 1000.0
-    height_m: PositiveFloat = 1000.0
-    altitude_m: PositiveFloat = Field(40.0, description="flight altitude above ground of every UAV")
-    home: Home = Home()
-
-    def contains(self, x_m: float, y_m: float) -> bool:
-        """True when (x_m, y_m) lies inside the venue or on its edge."""
-        return 0.0 <= x_m <= self.width_m and 0.0 <= y_m <= self.height_m
-
-
-class Waypoint(_Strict):
-    """A timed waypoint: be at ``position_m`` at simulation time ``t_s`` (ns-3 WaypointMobility)."""
-
-    t_s: NonNegativeFloat
-    position_m: list[FiniteFloat] = Field(min_length=2, max_length=3)
+# The venue, a waypoint and the wind are the flight room's types (fgw_service/flight/settings.py
+# declares each setting's default, bounds and help once); a scenario uses them as its blocks.
 
 
 class Node(_Strict):
@@ -194,24 +173,19 @@ class LinkSettings(RadioSettings):
         return RadioSettings(**self.model_dump(include=set(_RADIO_KEYS)))
 
 
-class WindSettings(_Strict):
-    """Steady wind plus optional turbulence from JSBSim's atmosphere (off unless configured)."""
-
-    speed_mps: NonNegativeFloat = 0.0
-    from_deg: float = Field(0.0, ge=0, lt=360)
-    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+def _limit(name: str) -> Any:
+    return field_annotation(FlightLimits, name)
 
 
 class FlightSettings(_Strict):
-    """Autopilot-like limits of every UAV; defaults are ArduPilot Copter's (parameter named)."""
+    """Autopilot-like limits of every UAV: the flight room's :class:`FlightLimits` fields a
+    scenario may set (ArduPilot Copter's defaults, each named there, with its bounds)."""
 
-    # ArduPilot Copter's WPNAV_SPEED, WPNAV_ACCEL, ANGLE_MAX, WPNAV_SPEED_UP, WPNAV_SPEED_DN:
-    # the defaults live in fgw_service/flight/settings.py (FlightLimits), with their sources
-    max_speed_mps: float = Field(_FLIGHT.max_speed_mps, gt=0, le=30)
-    max_accel_mps2: float = Field(_FLIGHT.max_accel_mps2, gt=0, le=20)
-    max_tilt_deg: float = Field(_FLIGHT.max_tilt_deg, gt=0, lt=60)
-    climb_rate_mps: float = Field(_FLIGHT.climb_rate_mps, gt=0, le=20)
-    descent_rate_mps: float = Field(_FLIGHT.descent_rate_mps, gt=0, le=20)
+    max_speed_mps: _limit("max_speed_mps")
+    max_accel_mps2: _limit("max_accel_mps2")
+    max_tilt_deg: _limit("max_tilt_deg")
+    climb_rate_mps: _limit("climb_rate_mps")
+    descent_rate_mps: _limit("descent_rate_mps")
     out_of_venue: Literal["clamp", "error"] = "clamp"
     wind: WindSettings = WindSettings()
 

@@ -11,16 +11,11 @@ Public API (shared by the training env and the SITL)::
 See docs/flight.md for the model, the controller, its gains and the measured figures.
 """
 
+from fgw_service.flight.controller import Mode
 from fgw_service.flight.fleet import Fleet, Trajectory
 from fgw_service.flight.frames import GeoFrame, enu_to_ned, ned_to_enu
-from fgw_service.flight.settings import ControllerGains, FlightLimits, Venue, WindSettings
-from fgw_service.flight.vehicle import (
-    CommandRefused,
-    FlightModelError,
-    Multirotor,
-    VehicleState,
-    Waypoint,
-)
+from fgw_service.flight.settings import ControllerGains, FlightLimits, Venue, Waypoint, WindSettings
+from fgw_service.flight.vehicle import CommandRefused, FlightModelError, Multirotor, VehicleState
 
 __all__ = [
     "CommandRefused",
@@ -29,6 +24,7 @@ __all__ = [
     "FlightLimits",
     "FlightModelError",
     "GeoFrame",
+    "Mode",
     "Multirotor",
     "Trajectory",
     "Venue",

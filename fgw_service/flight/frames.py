@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import pymap3d
 
+from fgw_service.flight.fields import Annotated, Field, Number, check_fields
+
 __all__ = ["GeoFrame", "enu_to_ned", "ned_to_enu"]
 
 # WGS-84 (NIMA TR8350.2): semi-major axis and first eccentricity squared; the same ellipsoid as
@@ -60,7 +62,8 @@ def ned_to_enu(ned_m: object) -> np.ndarray:
 
 @dataclass(frozen=True)
 class GeoFrame:
-    """The venue frame anchored at a geodetic home point (the venue origin, on the ground).
+    """The venue frame anchored at a geodetic home point (the venue origin, on the ground): a
+    scenario's ``venue.home``.
 
     Args:
         lat_deg: home latitude, degrees, in [-90, 90].
@@ -68,21 +71,14 @@ class GeoFrame:
         alt_m: home altitude above the WGS-84 ellipsoid, metres (the ground level of the venue).
     """
 
-    lat_deg: float = 41.1780
-    lon_deg: float = -8.5980
-    alt_m: float = 0.0
+    lat_deg: Annotated[Number, Field(ge=-90, le=90, description="home latitude, degrees")] = 41.1780
+    lon_deg: Annotated[
+        Number, Field(ge=-180, le=180, description="home longitude, degrees")
+    ] = -8.5980
+    alt_m: Annotated[Number, Field(description="home altitude above WGS-84, metres")] = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("lat_deg", "lon_deg", "alt_m"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or isinstance(value, bool):
-                raise TypeError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
-        if not -90.0 <= self.lat_deg <= 90.0:
-            raise ValueError(f"lat_deg must lie in [-90, 90], got {self.lat_deg}")
-        if not -180.0 <= self.lon_deg <= 180.0:
-            raise ValueError(f"lon_deg must lie in [-180, 180], got {self.lon_deg}")
+        check_fields(self)
         lat = math.radians(self.lat_deg)
         lon = math.radians(self.lon_deg)
         x0, y0, z0 = _geodetic_rad_to_ecef(lat, lon, float(self.alt_m))
@@ -96,7 +92,10 @@ class GeoFrame:
 
     @classmethod
     def from_home(cls, home: object) -> GeoFrame:
-        """Build from any object with ``lat_deg``, ``lon_deg`` and ``alt_m`` (e.g. config.Home)."""
+        """The frame itself, or one built from any object with ``lat_deg``, ``lon_deg`` and
+        ``alt_m``."""
+        if isinstance(home, GeoFrame):
+            return home
         try:
             return cls(float(home.lat_deg), float(home.lon_deg), float(home.alt_m))  # type: ignore[attr-defined]
         except AttributeError as exc:

@@ -10,18 +10,17 @@ import math
 from dataclasses import dataclass, fields
 from typing import Literal
 
-__all__ = ["FlightLimits", "ControllerGains", "Venue", "WindSettings", "OutOfVenue"]
+from fgw_service.flight.fields import Annotated, Field, Number, check_fields
+from fgw_service.flight.frames import GeoFrame
+
+__all__ = ["FlightLimits", "ControllerGains", "Venue", "WindSettings", "Waypoint", "OutOfVenue"]
 
 OutOfVenue = Literal["clamp", "error"]
 
 
-def _check_positive(obj: object, names: tuple[str, ...]) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError(f"{name} must be a number, got {value!r}")
-        if not math.isfinite(value) or value <= 0.0:
-            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+def _positive(help_text: str, **bounds: float) -> object:
+    """A float setting > 0 (and within ``bounds``), with its help text."""
+    return Annotated[Number, Field(gt=0, description=help_text, **bounds)]
 
 
 @dataclass(frozen=True)
@@ -42,20 +41,18 @@ class FlightLimits:
             ArduPilot's GUIDED mode does after 3 s without a new velocity command.
     """
 
-    max_speed_mps: float = 10.0
-    max_accel_mps2: float = 2.5
-    max_tilt_deg: float = 30.0
-    climb_rate_mps: float = 2.5
-    descent_rate_mps: float = 1.5
-    max_accel_z_mps2: float = 1.0
-    land_speed_mps: float = 0.5
-    land_slow_altitude_m: float = 10.0
-    velocity_timeout_s: float = 3.0
+    max_speed_mps: _positive("horizontal speed limit, m/s", le=30) = 10.0
+    max_accel_mps2: _positive("horizontal acceleration of the path, m/s^2", le=20) = 2.5
+    max_tilt_deg: _positive("lean angle limit, degrees", lt=60) = 30.0
+    climb_rate_mps: _positive("climb speed limit, m/s", le=20) = 2.5
+    descent_rate_mps: _positive("descent speed limit, m/s", le=20) = 1.5
+    max_accel_z_mps2: _positive("vertical acceleration of the path, m/s^2") = 1.0
+    land_speed_mps: _positive("final descent speed of a landing, m/s") = 0.5
+    land_slow_altitude_m: _positive("height below which a landing slows, m") = 10.0
+    velocity_timeout_s: _positive("age of a velocity target that stops the vehicle, s") = 3.0
 
     def __post_init__(self) -> None:
-        _check_positive(self, tuple(f.name for f in fields(self)))
-        if self.max_tilt_deg >= 60.0:
-            raise ValueError(f"max_tilt_deg must be below 60, got {self.max_tilt_deg}")
+        check_fields(self)
 
     @classmethod
     def from_settings(cls, settings: object) -> FlightLimits:
@@ -97,43 +94,48 @@ class ControllerGains:
             the speed limit; 0.2 s was chosen by a sweep (docs/flight.md).
     """
 
-    pos_xy_p: float = 1.0
-    vel_xy_p: float = 2.0
-    vel_xy_i: float = 1.0
-    vel_xy_imax_mps2: float = 10.0
-    pos_z_p: float = 1.0
-    vel_z_p: float = 5.0
-    vel_z_i: float = 2.0
-    vel_z_imax_mps2: float = 3.0
-    path_pos_p: float = 2.0
-    leash_m: float = 10.0
-    leash_z_m: float = 2.0
-    lean_lag_s: float = 0.2
+    pos_xy_p: _positive("PSC_POSXY_P, 1/s") = 1.0
+    vel_xy_p: _positive("PSC_VELXY_P, 1/s") = 2.0
+    vel_xy_i: _positive("PSC_VELXY_I, 1/s^2") = 1.0
+    vel_xy_imax_mps2: _positive("PSC_VELXY_IMAX, m/s^2") = 10.0
+    pos_z_p: _positive("PSC_POSZ_P, 1/s") = 1.0
+    vel_z_p: _positive("PSC_VELZ_P, 1/s") = 5.0
+    vel_z_i: _positive("vertical velocity integral gain, 1/s^2") = 2.0
+    vel_z_imax_mps2: _positive("its limit, m/s^2") = 3.0
+    path_pos_p: _positive("gain of the square-root shaper near the target, 1/s") = 2.0
+    leash_m: _positive("how far the path may lead the vehicle, m") = 10.0
+    leash_z_m: _positive("the same vertically, m") = 2.0
+    lean_lag_s: _positive("time constant of the airframe's acceleration response, s") = 0.2
 
     def __post_init__(self) -> None:
-        _check_positive(self, tuple(f.name for f in fields(self)))
+        check_fields(self)
 
 
 @dataclass(frozen=True)
 class Venue:
-    """The box the vehicles may fly in: x in [0, width_m] east, y in [0, height_m] north.
+    """The box the vehicles fly in: x in [0, width_m] east, y in [0, height_m] north, anchored
+    on the ground at ``home`` (the scenario's ``venue`` block).
 
     Args:
         width_m: east-west extent, metres.
         height_m: north-south extent, metres.
+        altitude_m: the flight altitude above ground of every UAV.
         min_altitude_m: lowest altitude a position setpoint may ask for while airborne (a floor
             above ground, so that no setpoint flies the vehicle into it).
         max_altitude_m: highest altitude a setpoint may ask for. ArduPilot ``FENCE_ALT_MAX``
             100 m.
+        home: the geodetic point at the venue's origin (x = 0, y = 0, ground level).
     """
 
-    width_m: float = 1000.0
-    height_m: float = 1000.0
-    min_altitude_m: float = 5.0
-    max_altitude_m: float = 100.0
+    width_m: _positive("east-west extent, m") = 1000.0
+    height_m: _positive("north-south extent, m") = 1000.0
+    altitude_m: _positive("flight altitude above ground of every UAV, m") = 40.0
+    min_altitude_m: _positive("lowest altitude a setpoint may ask for, m") = 5.0
+    max_altitude_m: _positive("highest altitude a setpoint may ask for, m") = 100.0
+    home: GeoFrame = GeoFrame()
 
     def __post_init__(self) -> None:
-        _check_positive(self, ("width_m", "height_m", "min_altitude_m", "max_altitude_m"))
+        check_fields(self)
         if self.max_altitude_m <= self.min_altitude_m:
             raise ValueError(
                 f"max_altitude_m ({self.max_altitude_m}) must exceed min_altitude_m "
@@ -142,7 +144,8 @@ class Venue:
 
     @classmethod
     def from_settings(cls, venue: object) -> Venue:
-        """Build from any object with ``width_m`` and ``height_m`` (e.g. config.Venue)."""
+        """The venue itself, or one built from any object with ``width_m`` and ``height_m``
+        (and optionally the altitude band)."""
         if isinstance(venue, Venue):
             return venue
         try:
@@ -154,6 +157,10 @@ class Venue:
             if hasattr(venue, name):
                 kwargs[name] = float(getattr(venue, name))
         return cls(**kwargs)
+
+    def contains(self, x_m: float, y_m: float) -> bool:
+        """True when (x_m, y_m) lies inside the venue or on its edge."""
+        return 0.0 <= x_m <= self.width_m and 0.0 <= y_m <= self.height_m
 
     def clamp(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
         """The nearest point of the venue box."""
@@ -191,27 +198,19 @@ class WindSettings:
 
     Args:
         speed_mps: steady wind speed, m/s (>= 0).
-        from_deg: direction the wind blows *from*, degrees clockwise from north (meteorological).
+        from_deg: direction the wind blows *from*, degrees clockwise from north (meteorological),
+            in [0, 360).
         turbulence: "none", "light", "moderate" or "severe" (JSBSim's MIL-F-8785C Tustin model).
     """
 
-    speed_mps: float = 0.0
-    from_deg: float = 0.0
+    speed_mps: Annotated[Number, Field(ge=0, description="steady wind speed, m/s")] = 0.0
+    from_deg: Annotated[
+        Number, Field(ge=0, lt=360, description="where the wind blows from, degrees from north")
+    ] = 0.0
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"
 
     def __post_init__(self) -> None:
-        for name in ("speed_mps", "from_deg"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise TypeError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value!r}")
-        if self.speed_mps < 0.0:
-            raise ValueError(f"speed_mps must be >= 0, got {self.speed_mps}")
-        if self.turbulence not in _TURBULENCE:
-            raise ValueError(
-                f"turbulence must be one of {sorted(_TURBULENCE)}, got {self.turbulence!r}"
-            )
+        check_fields(self)
 
     @classmethod
     def from_settings(cls, wind: object) -> WindSettings:
@@ -237,3 +236,20 @@ class WindSettings:
         """``(wind speed at 20 ft in m/s, JSBSim milspec severity index)``."""
         w20, severity = _TURBULENCE[self.turbulence]
         return (max(w20, self.speed_mps) if severity else 0.0, severity)
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """Be at ``position_m`` (venue ENU, metres) at simulation time ``t_s`` (ns-3 waypoint mobility).
+
+    ``position_m`` has 3 components, or 2 (x, y), in which case the altitude is the vehicle's
+    altitude target when :meth:`Multirotor.follow` is called (in a scenario: the venue's).
+    """
+
+    t_s: Annotated[Number, Field(ge=0, description="when to be there, simulation s")]
+    position_m: Annotated[
+        tuple[Number, ...], Field(min_length=2, max_length=3, description="[x, y] or [x, y, z]")
+    ]
+
+    def __post_init__(self) -> None:
+        check_fields(self)

@@ -1,12 +1,11 @@
-"""A JSBSim multirotor flown to position, velocity or timed-waypoint targets.
+"""A JSBSim multirotor flown to position, velocity or timed-waypoint targets: its commands,
+its stepping and its true state.
 
 The split (docs/flight.md, "Architecture"): JSBSim integrates the six-degree-of-freedom
 dynamics of ``fgw_quad`` at ``sim_rate_hz`` and runs, in C++ at that rate, the attitude and
-body-rate loops, the mixer and the rotor lags. This module runs, in Python at
-``control_rate_hz``, what ArduPilot's AC_WPNav and AC_PosControl do: a kinematic path to the
-target within the :class:`FlightLimits` (speed, acceleration, climb and descent rates), tracked
-by position-P / velocity-PI loops whose acceleration becomes a lean angle (at most
-``max_tilt_deg``) and a collective thrust.
+body-rate loops, the mixer and the rotor lags. At ``control_rate_hz`` the position controller
+(:mod:`fgw_service.flight.controller`, what ArduPilot's AC_WPNav and AC_PosControl do) turns the
+target into lean angles and a collective thrust.
 """
 
 from __future__ import annotations
@@ -17,29 +16,31 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fgw_service.flight import controller as ctl
+from fgw_service.flight.controller import Mode
 from fgw_service.flight.frames import GeoFrame
-from fgw_service.flight.jsbsim_model import FT_PER_M, M_PER_FT, new_fdm
+from fgw_service.flight.jsbsim_model import FT_PER_M, M_PER_FT, airframe, new_fdm
 from fgw_service.flight.settings import (
     ControllerGains,
     FlightLimits,
     OutOfVenue,
     Venue,
+    Waypoint,
     WindSettings,
 )
 
-__all__ = ["Multirotor", "VehicleState", "Waypoint", "CommandRefused", "FlightModelError"]
+__all__ = [
+    "Multirotor",
+    "Mode",
+    "VehicleState",
+    "Waypoint",
+    "CommandRefused",
+    "FlightModelError",
+]
 
-# fgw_quad's figures (models/aircraft/fgw_quad/fgw_quad.xml); the controller needs mass and the
-# thrust ceiling.
-_MASS_KG = 1.4
-_ROTOR_MAX_N = 8.0
-_THRUST_MAX_N = 4.0 * _ROTOR_MAX_N
-# Centre of gravity above the skids when resting on the ground (settled, springs compressed).
-_GROUND_CG_HEIGHT_M = 0.15
-_TOUCHDOWN_AGL_M = 0.25
-_TOUCHDOWN_HOLD_S = 0.5
-_TAKEOFF_DONE_M = 0.5
-_TAKEOFF_LEASH_M = 0.5
+#: fgw_quad's figures, read from its model file (models/aircraft/fgw_quad/fgw_quad.xml)
+_AIRFRAME = airframe()
+_THRUST_PROPS = tuple(f"fcs/fgw/{r}-thrust-n" for r in _AIRFRAME.rotors)
 
 
 class CommandRefused(RuntimeError):
@@ -48,30 +49,6 @@ class CommandRefused(RuntimeError):
 
 class FlightModelError(RuntimeError):
     """The flight model's state stopped being finite: the vehicle cannot be flown on."""
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    """Be at ``position_m`` (venue ENU, metres) at simulation time ``t_s`` (ns-3 waypoint mobility).
-
-    ``position_m`` has 3 components, or 2 (x, y), in which case the altitude is the vehicle's
-    altitude target when :meth:`Multirotor.follow` is called.
-    """
-
-    t_s: float
-    position_m: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if isinstance(self.t_s, bool) or not isinstance(self.t_s, int | float):
-            raise TypeError(f"t_s must be a number, got {self.t_s!r}")
-        if not math.isfinite(self.t_s) or self.t_s < 0.0:
-            raise ValueError(f"t_s must be finite and >= 0, got {self.t_s!r}")
-        pos = tuple(float(v) for v in self.position_m)
-        if len(pos) not in (2, 3):
-            raise ValueError(f"position_m must have 2 or 3 components, got {self.position_m!r}")
-        if not all(math.isfinite(v) for v in pos):
-            raise ValueError(f"position_m must be finite, got {self.position_m!r}")
-        object.__setattr__(self, "position_m", pos)
 
 
 @dataclass(frozen=True)
@@ -88,7 +65,8 @@ class VehicleState:
         angular_rate_rps: body rates (p, q, r), rad/s.
         armed: motors armed.
         landed: resting on the ground.
-        mode: "landed", "takeoff", "position", "velocity", "follow" or "landing".
+        mode: what the vehicle is doing (:class:`Mode`, a string enum: "landed",
+            "takeoff", "position", "velocity", "follow" or "landing").
         altitude_agl_m: height of the centre of gravity above the ground.
         target_m: the position the vehicle is flying to (ENU), or None in velocity mode/landed.
         geodetic: (lat_deg, lon_deg, alt_m above the WGS-84 ellipsoid).
@@ -103,7 +81,7 @@ class VehicleState:
     angular_rate_rps: tuple[float, float, float]
     armed: bool
     landed: bool
-    mode: str
+    mode: Mode
     altitude_agl_m: float
     target_m: np.ndarray | None
     geodetic: tuple[float, float, float]
@@ -177,38 +155,6 @@ def _positive_rate(value: float, name: str) -> float:
     return float(value)
 
 
-def _trapezoid(distance_m: float, span_s: float, accel_mps2: float) -> tuple[float, float] | None:
-    """A leg's speed profile that starts and ends at rest: (cruise speed, time to reach it) for
-    ``distance_m`` in ``span_s`` at ``accel_mps2``, or None (constant speed) when the leg is a
-    hover or too fast for the braking to fit."""
-    if distance_m < 1e-6 or span_s <= 0.0 or accel_mps2 <= 0.0:
-        return None
-    disc = (accel_mps2 * span_s) ** 2 - 4.0 * accel_mps2 * distance_m
-    if disc < 0.0:
-        return None
-    cruise = 0.5 * (accel_mps2 * span_s - math.sqrt(disc))
-    return cruise, cruise / accel_mps2
-
-
-def _leg_progress(
-    profile: tuple[float, float] | None, tau_s: float, span_s: float
-) -> tuple[float, float]:
-    """The fraction of a leg done ``tau_s`` into it, and its rate of change (1/s)."""
-    if profile is None:
-        return tau_s / span_s, 1.0 / span_s
-    cruise, ramp = profile
-    accel = cruise / ramp
-    distance = cruise * (span_s - ramp)
-    if tau_s < ramp:
-        s, v = 0.5 * accel * tau_s**2, accel * tau_s
-    elif tau_s <= span_s - ramp:
-        s, v = cruise * (tau_s - 0.5 * ramp), cruise
-    else:
-        rest = span_s - tau_s
-        s, v = distance - 0.5 * accel * rest**2, accel * rest
-    return s / distance, v / distance
-
-
 class Multirotor:
     """One quadcopter flown by JSBSim, with an ArduPilot-like position controller.
 
@@ -278,7 +224,6 @@ class Multirotor:
         self._dt_ctrl = self._dt_sim * self._steps_per_control
         self._bounds = _Bounds(self.venue, out_of_venue)
         self.limits = self._limits  # derived caps (see the setter)
-        self._lag_alpha = 1.0 - math.exp(-self._dt_ctrl / self.gains.lean_lag_s)
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -320,7 +265,7 @@ class Multirotor:
             x, y, z = self._bounds.apply(x, y, z, "start_m")
         else:  # on the pad: (x, y) must be in the venue, z is the ground
             x, y, _ = self._bounds.apply(x, y, self._bounds.z_min_m, "start_m")
-            z = _GROUND_CG_HEIGHT_M
+            z = _AIRFRAME.skid_height_m
         self._start_m = (x, y, z)
         self._airborne = airborne
         self._heading_deg = float(heading_deg)
@@ -368,36 +313,31 @@ class Multirotor:
         fdm.reset_to_initial_conditions(0)
         self._gravity_mps2 = fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
 
-        # Controller state: path reference (position, velocity) and integrators.
+        self._set_parameters()
         self._time_s = 0.0
         self._owed_steps = 0.0
         self._ctrl_countdown = 0
-        self._ix = self._iy = self._iz = 0.0
-        self._pr = [x, y, z]
-        self._vr = [0.0, 0.0, 0.0]
-        self._lagged = [x, y, 0.0, 0.0]  # the path through the lean lag: x, y, vx, vy
-        self._target = [x, y, z]
-        self._target_v = [0.0, 0.0, 0.0]
+        # the controller's state, the measurement and output it exchanges with the vehicle,
+        # the waypoint path (t_s, x, y, z) and its legs' profiles
+        self._c = ctl.new_state(x, y, z, Mode.POSITION if airborne else Mode.LANDED)
+        self._m = [0.0] * ctl.N_MEASURED
+        self._out = [0.0] * ctl.N_OUT
+        self._path: list[tuple[float, float, float, float]] = []
+        self._legs: list[tuple[float, float, float]] = []
         self._vel_cmd_time_s = 0.0
-        self._waypoints: list[tuple[float, float, float, float]] = []
-        self._leg_profiles: list[tuple[float, float] | None] = []
-        self._touchdown_s = 0.0
-        self._landing_slow = False
         if airborne:
-            self._mode = "position"
             self._armed = True
             self._landed = False
             # Spin the rotors up to hover thrust without moving (integration suspended), so an
             # airborne start does not sag while the rotor lags charge.
             fdm["fcs/fgw/armed"] = 1.0
             fdm["fcs/fgw/heading-cmd-rad"] = self._heading_rad
-            fdm["fcs/fgw/thrust-cmd-n"] = _MASS_KG * self._gravity_mps2
+            fdm["fcs/fgw/thrust-cmd-n"] = _AIRFRAME.mass_kg * self._gravity_mps2
             fdm.suspend_integration()
             for _ in range(int(0.3 * self.sim_rate_hz)):
                 self._run()
             fdm.resume_integration()
         else:
-            self._mode = "landed"
             self._armed = False
             self._landed = True
             fdm["fcs/fgw/armed"] = 0.0
@@ -436,8 +376,13 @@ class Multirotor:
         if not isinstance(limits, FlightLimits):
             raise TypeError(f"limits must be a FlightLimits, got {type(limits).__name__}")
         self._limits = limits
-        self._tan_tilt = math.tan(math.radians(limits.max_tilt_deg))
-        self._path_accel_cap = 0.8 * 9.80665 * self._tan_tilt
+        if hasattr(self, "_gravity_mps2"):
+            self._set_parameters()
+
+    def _set_parameters(self) -> None:
+        self._p = ctl.parameters(
+            self._limits, self.gains, self.venue, _AIRFRAME, self._dt_ctrl, self._gravity_mps2
+        )
 
     def set_heading_target(self, heading_deg: float) -> None:
         """Turn to and hold ``heading_deg`` (clockwise from north) at the yaw-rate limit."""
@@ -459,9 +404,19 @@ class Multirotor:
         return self._landed
 
     @property
-    def mode(self) -> str:
-        """One of: landed, takeoff, position, velocity, follow, landing."""
-        return self._mode
+    def mode(self) -> Mode:
+        """What the vehicle is doing: landed, takeoff, position, velocity, follow, landing."""
+        return ctl.MODES[int(self._c[ctl.MODE])]
+
+    def _set_mode(self, mode: Mode) -> None:
+        self._c[ctl.MODE] = ctl.CODE[mode]
+
+    def _set_target(self, x: float, y: float, z: float, mode: Mode) -> None:
+        """Fly to (x, y, z) and stop there."""
+        c = self._c
+        c[ctl.TARGET], c[ctl.TARGET + 1], c[ctl.TARGET + 2] = x, y, z
+        c[ctl.TARGET_V] = c[ctl.TARGET_V + 1] = c[ctl.TARGET_V + 2] = 0.0
+        self._set_mode(mode)
 
     @property
     def time_s(self) -> float:
@@ -496,10 +451,8 @@ class Multirotor:
             raise CommandRefused(f"{self.name}: cannot take off: already flying")
         x, y, z = self._read_position()
         _, _, alt = self._bounds.apply(x, y, alt, "alt_m")
-        self._reset_controller(x, y, z)
-        self._target = [x, y, alt]
-        self._target_v = [0.0, 0.0, 0.0]
-        self._mode = "takeoff"
+        self._c = ctl.new_state(x, y, z, Mode.TAKEOFF)
+        self._set_target(x, y, alt, Mode.TAKEOFF)
         self._landed = False
 
     def land(self) -> None:
@@ -507,12 +460,10 @@ class Multirotor:
         ``land_slow_altitude_m``), detect touchdown and disarm, as ArduPilot's LAND mode."""
         if self._landed:
             return
-        x, y, _ = self._pr
-        self._target = [x, y, 0.0]
-        self._target_v = [0.0, 0.0, 0.0]
-        self._mode = "landing"
-        self._landing_slow = False
-        self._touchdown_s = 0.0
+        c = self._c
+        self._set_target(c[ctl.PR], c[ctl.PR + 1], 0.0, Mode.LANDING)
+        c[ctl.LANDING_SLOW] = 0.0
+        c[ctl.TOUCHDOWN_S] = 0.0
 
     def set_position_target(self, position_m: Sequence[float]) -> np.ndarray:
         """Fly to ``position_m`` (venue ENU metres) and hold there; returns the target used.
@@ -524,10 +475,8 @@ class Multirotor:
         x, y, z = _finite3(position_m, "position_m")
         x, y, z = self._bounds.apply(x, y, z, "position_m")
         self._require_flying("a position target")
-        self._target = [x, y, z]
-        self._target_v = [0.0, 0.0, 0.0]
-        self._mode = "position"
-        return np.array(self._target)
+        self._set_target(x, y, z, Mode.POSITION)
+        return np.array((x, y, z))
 
     def set_velocity_target(self, velocity_mps: Sequence[float]) -> np.ndarray:
         """Fly at ``velocity_mps`` (ENU m/s), clipped to the speed and climb/descent limits.
@@ -544,10 +493,11 @@ class Multirotor:
             vx *= lim.max_speed_mps / speed
             vy *= lim.max_speed_mps / speed
         vz = min(max(vz, -lim.descent_rate_mps), lim.climb_rate_mps)
-        self._target_v = [vx, vy, vz]
+        c = self._c
+        c[ctl.TARGET_V], c[ctl.TARGET_V + 1], c[ctl.TARGET_V + 2] = vx, vy, vz
         self._vel_cmd_time_s = self._time_s
-        self._mode = "velocity"
-        return np.array(self._target_v)
+        self._set_mode(Mode.VELOCITY)
+        return np.array((vx, vy, vz))
 
     def follow(self, waypoints: Sequence[Waypoint]) -> None:
         """Fly timed waypoints: be at each ``position_m`` at its ``t_s`` (simulation time).
@@ -570,7 +520,8 @@ class Multirotor:
             raise ValueError("waypoints must not be empty")
         self._require_flying("waypoints")
         path: list[tuple[float, float, float, float]] = []
-        default_z = self._target[2]
+        c = self._c
+        default_z = c[ctl.TARGET + 2]
         for i, wp in enumerate(waypoints):
             if not isinstance(wp, Waypoint):
                 raise TypeError(f"waypoints[{i}] must be a Waypoint, got {type(wp).__name__}")
@@ -583,17 +534,17 @@ class Multirotor:
             x, y, z = self._bounds.apply(*pos, name=f"waypoints[{i}].position_m")
             path.append((wp.t_s, x, y, z))
         if path[0][0] > self._time_s:
-            path.insert(0, (self._time_s, self._pr[0], self._pr[1], self._pr[2]))
-        self._waypoints = path
-        accel = 0.8 * min(self.limits.max_accel_mps2, self._path_accel_cap)
-        self._leg_profiles = [
-            _trapezoid(
+            path.insert(0, (self._time_s, c[ctl.PR], c[ctl.PR + 1], c[ctl.PR + 2]))
+        self._path = path
+        accel = 0.8 * self._p[ctl.P_A_MAX]
+        self._legs = [
+            ctl.leg_profile(
                 math.dist(path[k - 1][1:3], path[k][1:3]), path[k][0] - path[k - 1][0], accel
             )
             for k in range(1, len(path))
         ]
-        self._mode = "follow"
-        self._update_follow_target()
+        self._set_mode(Mode.FOLLOW)
+        ctl.follow_target(c, self._path, self._legs, self._time_s)
 
     def _require_flying(self, what: str) -> None:
         if self._landed:
@@ -649,36 +600,10 @@ class Multirotor:
             fdm["position/geod-alt-ft"] * M_PER_FT,
         )
 
-    def _reset_controller(self, x: float, y: float, z: float) -> None:
-        self._pr = [x, y, z]
-        self._vr = [0.0, 0.0, 0.0]
-        self._lagged = [x, y, 0.0, 0.0]
-        self._ix = self._iy = self._iz = 0.0
-
-    def _update_follow_target(self) -> None:
-        path = self._waypoints
-        t = self._time_s
-        if t >= path[-1][0] or len(path) == 1:
-            _, x, y, z = path[-1]
-            self._target = [x, y, z]
-            self._target_v = [0.0, 0.0, 0.0]
-            return
-        for k in range(1, len(path)):
-            if t < path[k][0]:
-                t0, x0, y0, z0 = path[k - 1]
-                t1, x1, y1, z1 = path[k]
-                span = t1 - t0
-                f, rate = _leg_progress(self._leg_profiles[k - 1], t - t0, span)
-                self._target = [x0 + f * (x1 - x0), y0 + f * (y1 - y0), z0 + f * (z1 - z0)]
-                self._target_v = [rate * (x1 - x0), rate * (y1 - y0), rate * (z1 - z0)]
-                return
-
     def _control(self) -> None:
-        """One step of the Python loops: path shaping, tracking, lean angles and thrust."""
+        """One control period: read the true state, run the position controller on it and
+        command JSBSim's attitude loops (or stop the motors once landed)."""
         fdm = self._fdm
-        lim = self._limits
-        g = self.gains
-        dt = self._dt_ctrl
         x, y, z = self._read_position()
         vx = fdm["velocities/v-east-fps"] * M_PER_FT
         vy = fdm["velocities/v-north-fps"] * M_PER_FT
@@ -691,183 +616,41 @@ class Multirotor:
                 f"{self.name}: JSBSim's state is no longer finite at t = {self._time_s:.3f} s "
                 f"(position {x}, {y}, {z}; velocity {vx}, {vy}, {vz})"
             )
-        mode = self._mode
-        pr = self._pr
-        vr = self._vr
-
-        # --- targets for this step ---------------------------------------------------------
-        if mode == "follow":
-            self._update_follow_target()
-        elif mode == "velocity" and self._time_s - self._vel_cmd_time_s > lim.velocity_timeout_s:
-            # Stale velocity command: stop at the stopping point, as ArduPilot GUIDED does.
-            sp = math.hypot(vr[0], vr[1])
-            k = sp / (2.0 * lim.max_accel_mps2)
-            sx, sy, sz = self._bounds.apply(
-                pr[0] + vr[0] * k, pr[1] + vr[1] * k, pr[2], "stopping point"
-            )
-            self._target = [sx, sy, sz]
-            self._target_v = [0.0, 0.0, 0.0]
-            self._mode = mode = "position"
-        tv = self._target_v
-        agl = fdm["position/h-agl-ft"] * M_PER_FT
-
-        # --- horizontal path: square-root shaper with speed and acceleration limits ---------
-        # (never planned harder than 80 % of what the tilt limit can deliver, or the vehicle
-        # falls behind its path and then overspeeds to catch up)
-        a_max = min(lim.max_accel_mps2, self._path_accel_cap)
-        if mode == "velocity":
-            ex = ey = 0.0
-        else:
-            ex = self._target[0] - pr[0]
-            ey = self._target[1] - pr[1]
-        d = math.hypot(ex, ey)
-        vdx, vdy = tv[0], tv[1]
-        if d > 1e-9:
-            kp = g.path_pos_p
-            lin = a_max / (kp * kp)
-            s = math.sqrt(2.0 * a_max * (d - 0.5 * lin)) if d > lin else kp * d
-            vdx += s * ex / d
-            vdy += s * ey / d
-        sp = math.hypot(vdx, vdy)
-        if sp > lim.max_speed_mps:
-            vdx *= lim.max_speed_mps / sp
-            vdy *= lim.max_speed_mps / sp
-        dvx = vdx - vr[0]
-        dvy = vdy - vr[1]
-        dv = math.hypot(dvx, dvy)
-        if dv > a_max * dt:
-            dvx *= a_max * dt / dv
-            dvy *= a_max * dt / dv
-        arx = dvx / dt
-        ary = dvy / dt
-
-        # --- vertical path ------------------------------------------------------------------
-        az_max = lim.max_accel_z_mps2
-        if mode == "landing":
-            if not self._landing_slow and agl < lim.land_slow_altitude_m:
-                self._landing_slow = True
-            vdz = -(lim.land_speed_mps if self._landing_slow else lim.descent_rate_mps)
-        else:
-            vdz = tv[2]
-            if mode != "velocity":
-                ez = self._target[2] - pr[2]
-                kz = g.pos_z_p
-                lin = az_max / (kz * kz)
-                aez = abs(ez)
-                s = math.sqrt(2.0 * az_max * (aez - 0.5 * lin)) if aez > lin else kz * aez
-                vdz += s if ez > 0 else -s
-        vdz = min(max(vdz, -lim.descent_rate_mps), lim.climb_rate_mps)
-        dvz = vdz - vr[2]
-        if abs(dvz) > az_max * dt:
-            dvz = az_max * dt if dvz > 0 else -az_max * dt
-        arz = dvz / dt
-
-        # integrate the path
-        pr[0] += (vr[0] + 0.5 * arx * dt) * dt
-        pr[1] += (vr[1] + 0.5 * ary * dt) * dt
-        pr[2] += (vr[2] + 0.5 * arz * dt) * dt
-        vr[0] += arx * dt
-        vr[1] += ary * dt
-        vr[2] += arz * dt
-        # leash: the path never leads the vehicle by more than leash_m
-        lx, ly, lz = pr[0] - x, pr[1] - y, pr[2] - z
-        lead = math.sqrt(lx * lx + ly * ly + lz * lz)
-        if lead > g.leash_m:
-            f = g.leash_m / lead
-            pr[0], pr[1], pr[2] = x + lx * f, y + ly * f, z + lz * f
-        # vertically the leash is short (thrust, not tilt, closes it), and during a take-off
-        # the path waits for the vehicle to leave the ground
-        zl = _TAKEOFF_LEASH_M if mode == "takeoff" else g.leash_z_m
-        if pr[2] - z > zl:
-            pr[2] = z + zl
-            vr[2] = min(vr[2], max(vz, 0.0))
-        elif z - pr[2] > zl:
-            pr[2] = z - zl
-        # the venue bounds the path (velocity mode can push at its edge); its altitude floor
-        # applies to setpoints, not to take-off and landing
-        venue = self.venue
-        if venue is not None:
-            if not 0.0 <= pr[0] <= venue.width_m:
-                pr[0] = min(max(pr[0], 0.0), venue.width_m)
-                vr[0] = 0.0
-            if not 0.0 <= pr[1] <= venue.height_m:
-                pr[1] = min(max(pr[1], 0.0), venue.height_m)
-                vr[1] = 0.0
-            floor = -math.inf if mode in ("takeoff", "landing") else venue.min_altitude_m
-            if not floor <= pr[2] <= venue.max_altitude_m:
-                pr[2] = min(max(pr[2], floor), venue.max_altitude_m)
-                vr[2] = 0.0
-
-        # --- tracking: position P -> velocity PI -> acceleration ---------------------------
-        # Horizontally the path's acceleration is fed forward and the vehicle is compared with
-        # the path passed through the lean lag (what an ideal airframe, fed that acceleration,
-        # flies), so the loops do not mistake the lag for an error, integrate it and overshoot;
-        # the velocity demand itself respects the speed, climb and descent limits.
-        m = self._lagged
-        al = self._lag_alpha
-        m[0] += al * (pr[0] - m[0])
-        m[1] += al * (pr[1] - m[1])
-        m[2] += al * (vr[0] - m[2])
-        m[3] += al * (vr[1] - m[3])
-        vcx = m[2] + g.pos_xy_p * (m[0] - x)
-        vcy = m[3] + g.pos_xy_p * (m[1] - y)
-        vc = math.hypot(vcx, vcy)
-        if vc > lim.max_speed_mps:
-            vcx *= lim.max_speed_mps / vc
-            vcy *= lim.max_speed_mps / vc
-        vcz = vr[2] + g.pos_z_p * (pr[2] - z)
-        vcz = min(max(vcz, -lim.descent_rate_mps), lim.climb_rate_mps)
-        evx = vcx - vx
-        evy = vcy - vy
-        evz = vcz - vz
-        acx = arx + g.vel_xy_p * evx + self._ix
-        acy = ary + g.vel_xy_p * evy + self._iy
-        acz = arz + g.vel_z_p * evz + self._iz
-
-        grav = self._gravity_mps2
-        up = grav + acz
-        up = min(max(up, 0.3 * grav), 0.9 * _THRUST_MAX_N / _MASS_KG)
-        ah_max = up * self._tan_tilt
-        ah = math.hypot(acx, acy)
-        saturated = ah > ah_max
-        if saturated:
-            acx *= ah_max / ah
-            acy *= ah_max / ah
-        else:
-            imax = g.vel_xy_imax_mps2
-            self._ix = min(max(self._ix + g.vel_xy_i * evx * dt, -imax), imax)
-            self._iy = min(max(self._iy + g.vel_xy_i * evy * dt, -imax), imax)
-        izmax = g.vel_z_imax_mps2
-        if agl > 2.0 * _GROUND_CG_HEIGHT_M:  # no wind-up while the skids still touch
-            self._iz = min(max(self._iz + g.vel_z_i * evz * dt, -izmax), izmax)
-
-        # --- acceleration -> lean angles (heading frame) and collective thrust --------------
-        cpsi = math.cos(psi)
-        spsi = math.sin(psi)
-        a_fwd = acy * cpsi + acx * spsi
-        a_rgt = -acy * spsi + acx * cpsi
-        pitch_cmd = math.atan2(-a_fwd, up)
-        roll_cmd = math.atan2(a_rgt * math.cos(pitch_cmd), up)
-        tilt_c = max(math.cos(phi) * math.cos(theta), 0.5)
-        thrust = _MASS_KG * up / tilt_c
-        if mode == "landing" and agl < _TOUCHDOWN_AGL_M:
-            self._touchdown_s += dt
-            if self._touchdown_s >= _TOUCHDOWN_HOLD_S and abs(vz) < 0.3:
-                self._touch_down()
-                return
-        fdm["fcs/fgw/roll-cmd-rad"] = roll_cmd
-        fdm["fcs/fgw/pitch-cmd-rad"] = pitch_cmd
+        m = self._m
+        m[ctl.M_X], m[ctl.M_Y], m[ctl.M_Z] = x, y, z
+        m[ctl.M_VX], m[ctl.M_VY], m[ctl.M_VZ] = vx, vy, vz
+        m[ctl.M_PHI], m[ctl.M_THETA], m[ctl.M_PSI] = phi, theta, psi
+        m[ctl.M_AGL] = fdm["position/h-agl-ft"] * M_PER_FT
+        m[ctl.M_TIME] = self._time_s
+        if (
+            self._c[ctl.MODE] == ctl.CODE[Mode.VELOCITY]
+            and self._time_s - self._vel_cmd_time_s > self._limits.velocity_timeout_s
+        ):
+            self._stop_at_stopping_point()
+        out = self._out
+        ctl.control_step(self._c, self._p, m, self._path, self._legs, out)
+        if out[ctl.O_RESULT] == ctl.TOUCHED_DOWN:
+            self._touch_down()
+            return
+        fdm["fcs/fgw/roll-cmd-rad"] = out[ctl.O_ROLL]
+        fdm["fcs/fgw/pitch-cmd-rad"] = out[ctl.O_PITCH]
         fdm["fcs/fgw/heading-cmd-rad"] = self._heading_rad
-        fdm["fcs/fgw/thrust-cmd-n"] = min(thrust, _THRUST_MAX_N)
+        fdm["fcs/fgw/thrust-cmd-n"] = out[ctl.O_THRUST]
 
-        if mode == "takeoff" and abs(self._target[2] - z) < _TAKEOFF_DONE_M:
-            self._mode = "position"
+    def _stop_at_stopping_point(self) -> None:
+        """A stale velocity command: stop at the stopping point, as ArduPilot GUIDED does."""
+        c = self._c
+        vx, vy = c[ctl.VR], c[ctl.VR + 1]
+        k = math.hypot(vx, vy) / (2.0 * self._limits.max_accel_mps2)
+        x, y, z = self._bounds.apply(
+            c[ctl.PR] + vx * k, c[ctl.PR + 1] + vy * k, c[ctl.PR + 2], "stopping point"
+        )
+        self._set_target(x, y, z, Mode.POSITION)
 
     def _touch_down(self) -> None:
         fdm = self._fdm
         self._landed = True
         self._armed = False
-        self._mode = "landed"
         fdm["fcs/fgw/armed"] = 0.0
         fdm["fcs/fgw/thrust-cmd-n"] = 0.0
         fdm["fcs/fgw/roll-cmd-rad"] = 0.0
@@ -877,9 +660,7 @@ class Multirotor:
         for _ in range(int(0.5 * self.sim_rate_hz)):
             self._run()
         x, y, z = self._read_position()
-        self._reset_controller(x, y, z)
-        self._target = [x, y, z]
-        self._target_v = [0.0, 0.0, 0.0]
+        self._c = ctl.new_state(x, y, z, Mode.LANDED)
 
     # ------------------------------------------------------------------ state
 
@@ -899,7 +680,13 @@ class Multirotor:
         )
         if self._landed:
             vel = (0.0, 0.0, 0.0)
-        target = None if self._mode in ("velocity", "landed") else np.array(self._target)
+        mode = self.mode
+        c = self._c
+        target = (
+            None
+            if mode in (Mode.VELOCITY, Mode.LANDED)
+            else np.array(c[ctl.TARGET : ctl.TARGET + 3])
+        )
         return VehicleState(
             time_s=self._time_s,
             position_m=np.array((x, y, z)),
@@ -916,7 +703,7 @@ class Multirotor:
             ),
             armed=self._armed,
             landed=self._landed,
-            mode=self._mode,
+            mode=mode,
             altitude_agl_m=fdm["position/h-agl-ft"] * M_PER_FT,
             target_m=target,
             geodetic=(
@@ -925,13 +712,12 @@ class Multirotor:
                 fdm["position/geod-alt-ft"] * M_PER_FT,
             ),
             airspeed_mps=0.0 if self._landed else fdm["velocities/vt-fps"] * M_PER_FT,
-            throttle=sum(fdm[f"fcs/fgw/{r}-thrust-n"] for r in ("fr", "al", "fl", "ar"))
-            / _THRUST_MAX_N,
+            throttle=sum(fdm[prop] for prop in _THRUST_PROPS) / _AIRFRAME.thrust_max_n,
         )
 
     def __repr__(self) -> str:
         x, y, z = self._read_position()
         return (
-            f"Multirotor(name={self.name!r}, t={self._time_s:.2f} s, mode={self._mode}, "
+            f"Multirotor(name={self.name!r}, t={self._time_s:.2f} s, mode={self.mode}, "
             f"position=({x:.1f}, {y:.1f}, {z:.1f}) m)"
         )
