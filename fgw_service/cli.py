@@ -12,26 +12,21 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
 
 import yaml
 
 from fgw_service import __version__
+from fgw_service.cliargs import (
+    EXIT_USAGE,
+    Parser,
+    UsageError,
+    non_negative_int,
+    out_dir,
+    positive_int,
+)
 from fgw_service.config import ConfigError, Scenario, load_scenario
 
 PROG = "fgw-service"
-EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """Bad input from the command line: printed as one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line (no usage dump) with exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 # --- check ------------------------------------------------------------------------------------
@@ -85,29 +80,20 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
 
 
 # --- train, evaluate, sweep ------------------------------------------------------------------
-def _int_at_least(low: int) -> Callable[[str], int]:
-    """An argparse type: an integer >= ``low``, else a one-line error naming the value."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
-        return value
-
-    return parse
-
-
-_positive_int = _int_at_least(1)
-_non_negative_int = _int_at_least(0)
-
-
 def _cmd_train(args: argparse.Namespace) -> int:
-    from fgw_service.policy.train import train
+    from fgw_service.policy.train import latest_checkpoint, train
 
     scenario = load_scenario(args.config)
+    if args.resume:
+        latest = latest_checkpoint(args.out)
+        if latest is None:
+            print(
+                f"{PROG} train: --resume: {Path(args.out) / 'checkpoints'} holds no checkpoint "
+                "(step_<N>.zip); training from scratch",
+                file=sys.stderr,
+            )
+        else:
+            print(f"{PROG} train: resuming from {latest[1]} (step {latest[0]})", file=sys.stderr)
     command = ["fgw-service", *sys.argv[1:]] if args.command_line is None else args.command_line
     summary = train(
         scenario,
@@ -135,9 +121,9 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--timesteps", type=_positive_int, help="total env steps (config's default)")
-    p.add_argument("--seed", type=_non_negative_int, help="training seed (config's default)")
-    p.add_argument("--n-envs", type=_positive_int, help="parallel envs (config's default)")
+    p.add_argument("--timesteps", type=positive_int, help="total env steps (config's default)")
+    p.add_argument("--seed", type=non_negative_int, help="training seed (config's default)")
+    p.add_argument("--n-envs", type=positive_int, help="parallel envs (config's default)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's newest checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--command-line", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
@@ -148,13 +134,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
+    from fgw_service.progress import Bar, Progress
 
     scenario = load_scenario(args.config)
     model, path = None, None
     if not args.no_policy:
         path = args.policy or shipped_policy(scenario.name)
-        model = load_policy(path)
-    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+        model = load_policy(path, scenario)
+    say = Progress() if args.quiet else Bar()
     metrics = evaluate(
         scenario,
         args.out,
@@ -184,8 +171,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(
             f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
             f"({last / oracle_min:.0%} of oracle{of_flown}), "
-            f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
-            f"flew {m['distance_flown_m']:.0f} m"
+            + (
+                "never reached 90 % of oracle, "
+                if t90 is None
+                else f"reached 90 % of oracle after {t90:.0f} s, "
+            )
+            + f"flew {m['distance_flown_m']:.0f} m"
         )
     print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
     return 0
@@ -199,10 +190,14 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         "scenario's baselines under the same seeds; write metrics.json and PNG figures to DIR.",
     )
     p.add_argument("config", help="scenario YAML file")
-    p.add_argument("--policy", metavar="MODEL", help="a model.zip from fgw-service train")
+    p.add_argument(
+        "--policy",
+        metavar="MODEL",
+        help="a model.zip from fgw-service train (default: the scenario's shipped policy)",
+    )
     p.add_argument("--no-policy", action="store_true", help="evaluate the baselines only")
-    p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
+    p.add_argument("--episodes", type=positive_int, default=1, help="episodes per method")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="first evaluation seed")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--no-flown-oracle",
@@ -210,14 +205,15 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
         "included; adds a screen and a few env episodes per evaluation seed)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.set_defaults(func=_cmd_evaluate)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fgw_service.policy.sweep import run_sweep
 
-    result = run_sweep(load_scenario(args.config), args.out, seed=args.seed)
+    scenario = load_scenario(args.config)
+    result = run_sweep(scenario, args.out, seed=args.seed)
     print(f"swept {len(result['rows'])} positions: wrote {Path(args.out)}/sweep.csv and figures")
     return 0
 
@@ -231,8 +227,70 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file with a 'sweep' block")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="radio seed")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="radio seed")
     p.set_defaults(func=_cmd_sweep)
+
+
+# --- replay --------------------------------------------------------------------------------
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from fgw_service.policy.replay import Ns3NotInstalled, replay, report_markdown
+
+    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    try:
+        rep = replay(
+            args.dir,
+            runs=args.runs,
+            jobs=args.jobs,
+            binary=args.ns3,
+            methods=args.method,
+            seeds=args.seeds,
+            progress=say,
+        )
+    except Ns3NotInstalled as exc:
+        raise UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"{PROG} replay: error: {exc}", file=sys.stderr)
+        return 1
+    print(report_markdown(rep), end="")
+    print(
+        f"wrote {Path(args.dir) / 'ns3' / 'report.json'} and report.md "
+        f"({rep['replay_wall_s']:.0f} s)"
+    )
+    return 0
+
+
+def _seed_list(text: str) -> list[int]:
+    try:
+        if "-" in text:
+            lo, hi = (int(v) for v in text.split("-"))
+            return list(range(lo, hi + 1))
+        return [int(v) for v in text.split(",")]
+    except ValueError:
+        message = f"expected seeds like 0-5 or 0,3,7, got {text!r}"
+        raise argparse.ArgumentTypeError(message) from None
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="replay an evaluation's flights in ns-3 and compare its figures with the model's",
+        description="Fly every flight of an evaluation (DIR from fgw-service evaluate, with "
+        "flights.json.gz) again in ns-3 3.44 (the harness of tools/ns3, which must be built), "
+        "with every node where it was at each sample; write DIR/ns3/report.json and report.md. "
+        "Resumable: flights already replayed are not run again.",
+    )
+    p.add_argument("dir", metavar="DIR", help="an evaluate output directory")
+    p.add_argument("--runs", type=positive_int, default=5, help="ns-3 runs per flight")
+    p.add_argument("--jobs", type=positive_int, default=1, help="ns-3 processes at a time")
+    p.add_argument("--method", action="append", help="replay only this method (repeatable)")
+    p.add_argument("--seeds", type=_seed_list, help="replay only these seeds: 0-5 or 0,3,7")
+    p.add_argument(
+        "--ns3",
+        metavar="BINARY",
+        help="the harness (default: $NS3_REFERENCE, else tools/ns3/build/ns3-reference)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_replay)
 
 
 # --- scenarios ------------------------------------------------------------------------------
@@ -260,23 +318,27 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
         description="Scenario files drawn from the distribution that the controllers and the "
         "general policy are measured on (fgw_service/policy/scenarios.py, docs/evaluation.md).",
     )
-    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser,
-                               required=True)
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=Parser, required=True)
     g = actions.add_parser(
         "generate",
         help="write N valid scenario files",
         description="Draw N scenarios with a seed (same seed, same files) and write them as "
         "DIR/PREFIX-SEED-K.yaml; each one is loaded back as `check` does.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    g.add_argument("--count", type=_positive_int, default=10, help="how many scenarios")
-    g.add_argument("--seed", type=_non_negative_int, default=0, help="the draw's seed")
+    g.add_argument("--count", type=positive_int, default=10, help="how many scenarios")
+    g.add_argument("--seed", type=non_negative_int, default=0, help="the draw's seed")
     g.add_argument("--out", required=True, metavar="DIR", help="output directory")
     g.add_argument("--prefix", default="gen", help="file and scenario name prefix")
-    g.add_argument("--stratified", action="store_true",
-                   help="cycle through every FAP count and traffic mode instead of drawing them")
-    g.add_argument("--heldout", action="store_true",
-                   help="allow the held-out suite's seed (docs/evaluation.md)")
+    g.add_argument(
+        "--stratified",
+        action="store_true",
+        help="cycle through every FAP count and traffic mode instead of drawing them",
+    )
+    g.add_argument(
+        "--heldout",
+        action="store_true",
+        help="allow the held-out suite's seed (docs/evaluation.md)",
+    )
     g.set_defaults(func=_cmd_scenarios_generate)
 
 
@@ -287,19 +349,25 @@ def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     from fgw_service.service.cli import register as add_service
 
     return [
-        _add_check, add_radio, _add_train, _add_evaluate, _add_sweep, _add_scenarios,
+        _add_check,
+        add_radio,
+        _add_train,
+        _add_evaluate,
+        _add_replay,
+        _add_sweep,
+        _add_scenarios,
         add_service,
     ]
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fgw-service`` argument parser with every subcommand that exists."""
-    parser = _Parser(
+    parser = Parser(
         prog=PROG,
         description="Rate-adaptation-aware positioning of Flying Gateway relay drones.",
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for register in _registrars():
         register(sub)
     return parser
@@ -314,6 +382,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
+        if isinstance(getattr(args, "out", None), str):
+            out_dir(args.out)  # every --out is made, or refused in one line, before any work
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
         if os.environ.get("FGW_DEBUG"):

@@ -11,29 +11,114 @@ from typing import Any
 import numpy as np
 
 from fgw_service.atomic import atomic_write_text
-from fgw_service.service.record import read_record
+from fgw_service.service.record import read_record, split_runs
 
-__all__ = ["load_flight", "summarize", "draw_figures", "LAST_S"]
+__all__ = [
+    "LAST_S",
+    "broken",
+    "decision_segments",
+    "describe_runs",
+    "draw_figures",
+    "flight_time_axis",
+    "load_flight",
+    "summarize",
+]
 
 #: The headline window: the last 20 s of the flight, as the evaluator's ``LAST_S``.
 LAST_S = 20.0
 
 
-def load_flight(path: str | Path) -> dict[str, Any]:
-    """A record split into its ``start`` line, decisions, events and ``end`` line.
+def load_flight(path: str | Path, run: str | int | None = None) -> dict[str, Any]:
+    """One run of a record, split into its ``start`` line, decisions, events and ``end`` line.
 
-    ValueError naming the file when it holds no ``start`` line (not a flight record).
+    A record may hold several runs (``fgw-service run --append``): ``run`` picks one by its id
+    or its 1-based position (default: the last). The result says which it is (``run_id``,
+    ``run_index``) and lists every run in the record (``runs``: id, decisions, end reason), so
+    that a caller can say what it read, and the numbers of the lines it could not read
+    (``skipped_lines``: a torn last line, usually). ValueError naming the file when the chosen
+    run holds no ``start`` line (not a flight record) or ``run`` names no run.
     """
-    lines = list(read_record(path))
+    skipped: list[int] = []
+    runs = split_runs(read_record(path, skipped))
+    if not runs:
+        raise ValueError(f"flight record {path}: empty (not a flight record?)")
+    index = _pick_run(path, runs, run)
+    run_id, lines = runs[index]
     start = next((x for x in lines if x.get("type") == "start"), None)
     if start is None:
-        raise ValueError(f"flight record {path}: no 'start' line (not a flight record?)")
+        raise ValueError(
+            f"flight record {path}: run {run_id!r} has no 'start' line (not a flight record?)"
+        )
     return {
         "start": start,
         "decisions": [x for x in lines if x.get("type") == "decision"],
         "events": [x for x in lines if x.get("type") == "event"],
         "end": next((x for x in reversed(lines) if x.get("type") == "end"), None),
+        "lines": lines,
+        "run_id": run_id,
+        "run_index": index + 1,
+        "skipped_lines": skipped,
+        "runs": [
+            {
+                "run": rid,
+                "decisions": sum(1 for x in ls if x.get("type") == "decision"),
+                "end_reason": next(
+                    (x.get("reason") for x in reversed(ls) if x.get("type") == "end"), None
+                ),
+            }
+            for rid, ls in runs
+        ],
     }
+
+
+def skipped_warning(path: str | Path, flight: dict[str, Any]) -> str | None:
+    """A warning naming the record's unreadable lines (a torn last line: the daemon was killed
+    mid-write), or None when every line was read."""
+    skipped = flight.get("skipped_lines") or []
+    if not skipped:
+        return None
+    where = f"line {skipped[0]} is" if len(skipped) == 1 else (
+        f"lines {', '.join(map(str, skipped[:5]))}{' ...' if len(skipped) > 5 else ''} are"
+    )
+    return (
+        f"warning: flight record {path}: {where} not whole JSON (torn when the writer stopped?) "
+        "and skipped"
+    )
+
+
+def _pick_run(path: str | Path, runs: list[tuple[str, list[Any]]], run: str | int | None) -> int:
+    if run is None:
+        return len(runs) - 1
+    ids = [rid for rid, _ in runs]
+    if isinstance(run, str) and run in ids:
+        return ids.index(run)
+    try:
+        n = int(run)
+    except (TypeError, ValueError):
+        n = None
+    if n is not None and 1 <= n <= len(runs):
+        return n - 1
+    raise ValueError(
+        f"--run: flight record {path} holds {len(runs)} run(s) ({', '.join(ids)}); "
+        f"no run {run!r}"
+    )
+
+
+def describe_runs(flight: dict[str, Any]) -> str:
+    """One line saying which run of the record was read, and which others it holds."""
+    runs = flight["runs"]
+    this = flight["run_index"]
+    if len(runs) == 1:
+        return f"run {flight['run_id']} (the record's only run)"
+    others = ", ".join(
+        f"{i} {r['run']} ({r['decisions']} decisions)"
+        for i, r in enumerate(runs, start=1)
+        if i != this
+    )
+    return (
+        f"run {this} of {len(runs)}, {flight['run_id']} ({len(flight['decisions'])} decisions); "
+        f"the record also holds {others}: --run ID or N reads another"
+    )
 
 
 def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -43,6 +128,8 @@ def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> d
     names = start["vehicles"]
     out: dict[str, Any] = {
         "scenario": start.get("scenario"),
+        "run": flight.get("run_id"),
+        "runs_in_record": len(flight.get("runs", [])) or 1,
         "metrics_source": start.get("metrics"),
         "decisions": len(decisions),
         "refusals": sum(1 for e in flight["events"] if e.get("event") == "refused"),
@@ -95,6 +182,49 @@ def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> d
     return out
 
 
+def decision_segments(flight: dict[str, Any]) -> list[int]:
+    """Each decision's segment: a new one begins after every ``discontinuity`` event (a
+    restarted autopilot, a position jump, another system id), so figures never draw a line
+    through one. In record order, which is the order things happened."""
+    seg, out = 0, []
+    for line in flight.get("lines") or flight["decisions"]:
+        if line.get("type") == "event" and line.get("event") == "discontinuity":
+            seg += 1 if out else 0
+        elif line.get("type") == "decision":
+            out.append(seg)
+    return out
+
+
+def broken(values: Sequence[Any], segments: Sequence[int]) -> np.ndarray:
+    """``values`` (one row per decision) as floats with a NaN row between two segments, where
+    matplotlib lifts the pen."""
+    rows = np.asarray(values, dtype=float)
+    if rows.ndim == 1:
+        rows = rows[:, None]
+    out: list[np.ndarray] = []
+    for i, row in enumerate(rows):
+        if i and segments[i] != segments[i - 1]:
+            out.append(np.full(rows.shape[1], np.nan))
+        out.append(row)
+    res = np.array(out, dtype=float).reshape(-1, rows.shape[1])
+    return res[:, 0] if np.asarray(values, dtype=float).ndim == 1 else res
+
+
+def flight_time_axis(
+    decisions: Sequence[dict[str, Any]], segments: Sequence[int], interval_s: float = 1.0
+) -> list[float]:
+    """The FGW clock of each decision; a segment whose clock restarted (a rebooted autopilot)
+    is shifted to carry on one interval after the previous segment's last decision."""
+    out: list[float] = []
+    offset = 0.0
+    for i, d in enumerate(decisions):
+        t = float(d["t_s"])
+        if i and segments[i] != segments[i - 1] and t + offset <= out[-1]:
+            offset = out[-1] + interval_s - t
+        out.append(t + offset)
+    return out
+
+
 def _count(items: Sequence[Any]) -> dict[str, int]:
     out: dict[str, int] = {}
     for x in items:
@@ -115,11 +245,12 @@ def draw_figures(
         raise ValueError("the flight record holds no decision: nothing to draw")
     names = start["vehicles"]
     width, height = start.get("venue") or (1000.0, 1000.0)
+    segments = decision_segments(flight)
     tracks = {
-        name: np.array([d["positions_m"][name][:2] for d in decisions], dtype=float)
+        name: broken([d["positions_m"][name][:2] for d in decisions], segments)
         for name in names
     }
-    tracks[f"{names[0]} setpoint"] = np.array([d["setpoint_m"][:2] for d in decisions])
+    tracks[f"{names[0]} setpoint"] = broken([d["setpoint_m"][:2] for d in decisions], segments)
     marks = []
     backhaul = start.get("backhaul_m")
     if backhaul is not None:
@@ -139,19 +270,24 @@ def draw_figures(
             title=f"{start.get('scenario')}: the daemon's flight ({start.get('metrics')} metrics)",
         )
     ]
-    t = [d["t_s"] for d in decisions]
+    interval = float(start.get("interval_s") or 1.0)
+    axis = flight_time_axis(decisions, segments, interval)
+    shifted = any(abs(a - float(d["t_s"])) > 1e-9 for a, d in zip(axis, decisions, strict=True))
+    t = broken(axis, segments)
     series = {
-        f"{a}->{b}": [d["link_throughputs_mbps"][i] for d in decisions]
+        f"{a}->{b}": broken([d["link_throughputs_mbps"][i] for d in decisions], segments)
         for i, (a, b) in enumerate(start.get("links", []))
     }
     for node in decisions[-1]["balanced_mbps"]:
-        series[f"{node} (balanced)"] = [d["balanced_mbps"].get(node, math.nan) for d in decisions]
+        series[f"{node} (balanced)"] = broken(
+            [d["balanced_mbps"].get(node, math.nan) for d in decisions], segments
+        )
     paths.append(
         plot_series(
             out_dir / "throughput.png",
             t,
             series,
-            "FGW clock (s)",
+            "FGW clock (s; a restarted autopilot's carried on)" if shifted else "FGW clock (s)",
             "throughput over the last interval (Mbit/s)",
             title=f"{start.get('scenario')}: throughput per link",
         )
