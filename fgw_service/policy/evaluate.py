@@ -191,7 +191,9 @@ def _figures(
     colors = node_colors({n.name: n.role.value for n in s.nodes})
     marks = [NodeMark(s.backhaul.name, tuple(s.backhaul.position_m[:2]), "backhaul")]
     for fap in s.faps:
-        marks.append(NodeMark(fap.name, s.final_position3_m(fap)[:2], "fap"))
+        marks.append(
+            NodeMark(fap.name, s.final_position3_m(fap)[:2], "fap", color=colors[fap.name])
+        )
     marks.append(NodeMark("oracle", best.cell_m, "oracle"))
     hlines = {"oracle (min over nodes)": best.min_throughput_mbps}
     if flown is not None:

@@ -80,6 +80,8 @@ class NodeMark:
     label: str
     xy_m: tuple[float, float]
     role: str = "fap"
+    #: its colour when not its role's (a second FAP's own, as in its throughput panel)
+    color: str | None = None
 
 
 def save_figure(fig: plt.Figure, path: str | Path) -> Path:
@@ -130,7 +132,7 @@ def plot_trajectories(
             ax.plot(*ok[-1], "o", ms=6, color=line.get_color(), zorder=3)
     for mark in marks:
         style = {**_ROLE_STYLE.get(mark.role, _ROLE_STYLE["fap"])}
-        color = ROLE_COLORS.get(mark.role, ROLE_COLORS["fap"])
+        color = mark.color or ROLE_COLORS.get(mark.role, ROLE_COLORS["fap"])
         reference = mark.role in ("oracle", "flown_oracle")
         ax.plot(
             *mark.xy_m, ls="none", ms=12 if reference else 9, mec="k", color=color,

@@ -197,7 +197,7 @@ def run_demo(
         summary["interrupted"] or summary["decisions"] < summary["planned_decisions"]
     )
     if flight["decisions"]:
-        figures = draw_figures(flight, out, best["cell_m"])
+        figures = draw_figures(flight, out, best["cell_m"], best["min_throughput_mbps"])
         summary["figures"] = [str(p) for p in figures]
     write_json(out / "summary.json", summary)
     return summary

@@ -233,31 +233,41 @@ def _count(items: Sequence[Any]) -> dict[str, int]:
 
 
 def draw_figures(
-    flight: dict[str, Any], out_dir: str | Path, oracle_cell_m: Sequence[float] | None = None
+    flight: dict[str, Any],
+    out_dir: str | Path,
+    oracle_cell_m: Sequence[float] | None = None,
+    oracle_min_mbps: float | None = None,
 ) -> list[Path]:
-    """``trajectory.png`` (every vehicle's track, the setpoints, the Backhaul, the oracle's
-    cell) and ``throughput.png`` (each link's and each balanced node's throughput)."""
-    from fgw_service.report import NodeMark, plot_series, plot_trajectories
+    """``trajectory.png`` (every vehicle's track that moves, the FGW's setpoints, the Backhaul,
+    the FAPs and the oracle's cell) and ``throughput.png`` (the throughput of each node the
+    policy balances, the minimum the summary reads; a link's own line only where it differs
+    from every node's; the oracle's minimum and the last-20 s window when known)."""
+    from fgw_service.report import NodeMark, node_colors, plot_series, plot_trajectories
 
     out_dir = Path(out_dir)
     start, decisions = flight["start"], flight["decisions"]
     if not decisions:
         raise ValueError("the flight record holds no decision: nothing to draw")
     names = start["vehicles"]
+    colors = node_colors({names[0]: "fgw", **{n: "fap" for n in names[1:]}, "backhaul": "backhaul"})
     width, height = start.get("venue") or (1000.0, 1000.0)
     segments = decision_segments(flight)
     tracks = {
         name: broken([d["positions_m"][name][:2] for d in decisions], segments)
         for name in names
     }
-    tracks[f"{names[0]} setpoint"] = broken([d["setpoint_m"][:2] for d in decisions], segments)
+    setpoints = f"{names[0]} setpoints"
+    tracks[setpoints] = broken([d["setpoint_m"][:2] for d in decisions], segments)
+    styles: dict[str, dict[str, Any]] = {n: {"color": colors[n]} for n in names}
+    styles[setpoints] = {"color": colors[names[0]], "ls": ":", "lw": 1.0, "alpha": 0.7,
+                         "ends": False}
     marks = []
     backhaul = start.get("backhaul_m")
     if backhaul is not None:
         marks.append(NodeMark("backhaul", (backhaul[0], backhaul[1]), "backhaul"))
     for name in names[1:]:
         p = decisions[-1]["positions_m"][name]
-        marks.append(NodeMark(name, (p[0], p[1]), "fap"))
+        marks.append(NodeMark(name, (p[0], p[1]), "fap", color=colors[name]))
     if oracle_cell_m is not None:
         marks.append(NodeMark("oracle", (oracle_cell_m[0], oracle_cell_m[1]), "oracle"))
     paths = [
@@ -268,28 +278,49 @@ def draw_figures(
             tracks,
             marks,
             title=f"{start.get('scenario')}: the daemon's flight ({start.get('metrics')} metrics)",
+            styles=styles,
         )
     ]
     interval = float(start.get("interval_s") or 1.0)
     axis = flight_time_axis(decisions, segments, interval)
     shifted = any(abs(a - float(d["t_s"])) > 1e-9 for a, d in zip(axis, decisions, strict=True))
     t = broken(axis, segments)
-    series = {
-        f"{a}->{b}": broken([d["link_throughputs_mbps"][i] for d in decisions], segments)
-        for i, (a, b) in enumerate(start.get("links", []))
+    nodes = list(decisions[-1]["balanced_mbps"])
+    balanced = {
+        node: [d["balanced_mbps"].get(node, math.nan) for d in decisions] for node in nodes
     }
-    for node in decisions[-1]["balanced_mbps"]:
-        series[f"{node} (balanced)"] = broken(
-            [d["balanced_mbps"].get(node, math.nan) for d in decisions], segments
-        )
+    series = {node: broken(v, segments) for node, v in balanced.items()}
+    series_styles: dict[str, dict[str, Any]] = {
+        node: {"color": colors.get(node, "0.3")} for node in nodes
+    }
+    for i, (a, b) in enumerate(start.get("links", [])):
+        values = np.asarray([d["link_throughputs_mbps"][i] for d in decisions], dtype=float)
+        if any(
+            np.allclose(values, np.asarray(v, dtype=float), equal_nan=True)
+            for v in balanced.values()
+        ):
+            continue  # the same line as a node's: drawn once
+        label = f"link {a} -> {b}"
+        series[label] = broken(values, segments)
+        series_styles[label] = {"color": colors.get(b, "0.5"), "ls": "--", "lw": 0.9}
+    end = float(axis[-1])
+    top = max([float(np.nanmax(np.asarray(v, dtype=float))) for v in series.values()]
+              + [float(oracle_min_mbps or 0.0)])
     paths.append(
         plot_series(
             out_dir / "throughput.png",
             t,
             series,
             "FGW clock (s; a restarted autopilot's carried on)" if shifted else "FGW clock (s)",
-            "throughput over the last interval (Mbit/s)",
-            title=f"{start.get('scenario')}: throughput per link",
+            "throughput over each decision interval (Mbit/s)",
+            title=f"{start.get('scenario')}: the nodes whose minimum the policy raises"
+            + (" (solid) and the links (dashed)" if len(series) > len(nodes) else ""),
+            hlines=None if oracle_min_mbps is None else {
+                "oracle (min over nodes)": float(oracle_min_mbps)
+            },
+            styles=series_styles,
+            ylim=(0.0, 1.08 * top if top > 0 else 1.0),
+            span=(max(float(axis[0]), end - LAST_S), end, f"last {LAST_S:g} s (the summary's)"),
         )
     )
     return paths
