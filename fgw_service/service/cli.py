@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from fgw_service.cliargs import positive_float as _positive_float
@@ -68,11 +69,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
         describe_runs,
         draw_figures,
         load_flight,
+        skipped_warning,
         summarize,
         write_json,
     )
 
     flight = load_flight(args.log, run=args.run)
+    warning = skipped_warning(args.log, flight)
+    if warning is not None:
+        print(f"fgw-service report: {warning}", file=sys.stderr)
     print(f"read {describe_runs(flight)}")
     summary = summarize(flight)
     paths = draw_figures(flight, args.out)
@@ -101,7 +106,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         say=lambda m: print(m, flush=True),
     )
     print(format_summary(summary), flush=True)
-    return 0
+    # interrupted as train is: 128 + the signal's number (130 for Ctrl-C)
+    return {"SIGINT": 130, "SIGTERM": 143}.get(summary.get("interrupted") or "", 0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
