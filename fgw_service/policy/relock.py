@@ -27,9 +27,10 @@ The rule, decision by decision:
    cells and the same through a dip towards each peer first, and flies the best (the best
    open-loop flight, after which closed loop takes over).
 2. **Judge.** At the target, hovering, a link can be judged once its peer rests (the Backhaul
-   always, a FAP at its last waypoint); it is first judged ``patience_s`` after that (a dip costs
-   the other links about a minute of lower throughput: a link gets time to climb on its own first),
-   later every ``recheck_s``. Each judgement waits ``settle_s`` at the target, then averages each
+   always, a FAP at its last waypoint); it is first judged ``patience_s`` after that, or
+   ``arrived_patience_s`` in a scenario where a FAP comes to rest by its own flight (a dip costs
+   the other links about a minute of lower throughput: a link gets time to climb on its own
+   first, and a FAP's link is still climbing when the FAP stops), later every ``recheck_s``. Each judgement waits ``settle_s`` at the target, then averages each
    link's throughput over ``window_s``; a link is *locked* when it carries less than
    ``lock_fraction`` of its settled level at the distance flown.
 3. **Worth it?** Only if lifting the locked links to their settled levels would raise the
@@ -113,8 +114,13 @@ class RelockSettings:
     hover_tolerance_m: float = 3.0
     #: step 1: head for where the FAPs will rest this long before the last one arrives
     preposition_s: float = 120.0
-    #: step 2: a link is first judged this long after it can be (at the target, its peer at rest)
-    patience_s: float = 40.0
+    #: step 2: a link is first judged this long after it can be (at the target, its peer at
+    #: rest): ``patience_s`` when every peer rests from the start (the Backhaul, static FAPs),
+    #: ``arrived_patience_s`` when a FAP comes to rest by its own flight: its link is still
+    #: climbing when it stops, and judging early then cost more than it gained (seeds
+    #: 1000-1011, docs/policy.md)
+    patience_s: float = 12.0
+    arrived_patience_s: float = 40.0
     #: step 1: screen open-loop routes at all (off: straight to the best cell, closed loop only)
     plan: bool = True
     #: step 1: the plan screens routes to this many of the best cells, on these link seeds
@@ -125,7 +131,8 @@ class RelockSettings:
 
     def __post_init__(self) -> None:
         for name in ("settle_s", "window_s", "dip_hold_s", "recheck_s", "backoff_s",
-                     "hover_tolerance_m", "plan_measure_s", "preposition_s", "patience_s"):
+                     "hover_tolerance_m", "plan_measure_s", "preposition_s", "patience_s",
+                     "arrived_patience_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -255,6 +262,8 @@ class RelockController:
             for f in topo.faps
         }
         self.last_arrival_s = max((t for t, _p in self.plans.values()), default=0.0)
+        #: the FAPs that come to rest by their own flight (waypoints): longer patience
+        self.flying_peers = {f.name for f in topo.faps if f.waypoints}
         #: where every peer rests in the end: the Backhaul, each FAP at its last waypoint
         self.final_m = {topo.backhaul.name: topo.backhaul_m[:2].copy()}
         self.final_m.update({name: end for name, (_t, end) in self.plans.items()})
@@ -367,7 +376,8 @@ class RelockController:
             st.at_target_s = 0.0
         if judgeable:
             for i in judgeable:
-                st.first_judge_s.setdefault(i, time_s + cfg.patience_s)
+                wait = cfg.arrived_patience_s if self.flying_peers else cfg.patience_s
+                st.first_judge_s.setdefault(i, time_s + wait)
             st.at_target_s += self.dt_s
             if st.at_target_s > cfg.settle_s and link_mbps is not None:
                 st.window.append(np.asarray(link_mbps, float))
