@@ -30,9 +30,10 @@ The rule, decision by decision:
    always, a FAP at its last waypoint); it is first judged ``patience_s`` after that, or
    ``arrived_patience_s`` in a scenario where a FAP comes to rest by its own flight (a dip costs
    the other links about a minute of lower throughput: a link gets time to climb on its own
-   first, and a FAP's link is still climbing when the FAP stops), later every ``recheck_s``. Each judgement waits ``settle_s`` at the target, then averages each
-   link's throughput over ``window_s``; a link is *locked* when it carries less than
-   ``lock_fraction`` of its settled level at the distance flown.
+   first, and a FAP's link is still climbing when the FAP stops), later every ``recheck_s``.
+   Each judgement waits ``settle_s`` at the target, then averages each link's throughput over
+   ``window_s``; a link is *locked* when it carries less than ``lock_fraction`` of its settled
+   level at the distance flown.
 3. **Worth it?** Only if lifting the locked links to their settled levels would raise the
    objective (the minimum over the balanced nodes) by ``min_gain``: a locked link with surplus
    (a relayed FAP hop faster than its share of the Backhaul) is left alone.
