@@ -65,8 +65,11 @@ __all__ = ["Phase", "Service", "Policy"]
 
 log = logging.getLogger("fgw_service.service")
 
-#: How long (wall s) a decision may wait for the interval's link metrics before going ahead.
+#: How long (wall s) a decision may wait for the interval's link metrics before going ahead,
+#: and at most this fraction of an interval of the vehicle's clock: 0.3 wall s are several
+#: intervals of a sped-up SITL, and waiting them would skip decisions whenever a metric is lost.
 METRICS_GRACE_S = 0.3
+METRICS_GRACE_INTERVALS = 0.5
 #: Commands of the start-up sequence are repeated this often (wall s) until they take effect.
 COMMAND_RETRY_S = 1.0
 #: The FGW counts as airborne at this fraction of the take-off altitude.
@@ -734,9 +737,14 @@ class Service:
         now = self._clock()
         if self._due_since is None:
             self._due_since = now
-        if not self.metrics.ready(due) and now - self._due_since < METRICS_GRACE_S:
+        ready = self.metrics.ready(due)
+        waited_out = (
+            now - self._due_since >= METRICS_GRACE_S
+            or t >= due + METRICS_GRACE_INTERVALS * self.interval_s
+        )
+        if not ready and not waited_out:
             return False
-        late = now - self._due_since >= METRICS_GRACE_S
+        late = not ready
         self._due_since = None
         self._decide(due, stale=late)
         self._next_decision_s = due + self.interval_s

@@ -171,7 +171,7 @@ def test_gave_up_is_exit_status_3(tmp_path, monkeypatch, capsys):
         )
 
     monkeypatch.setattr(run_module, "run_service", fake_run_service)
-    monkeypatch.setattr("fgw_service.policy.train.load_policy", lambda path: object())
+    monkeypatch.setattr("fgw_service.policy.train.load_policy", lambda *a, **k: object())
     status = main(["run", str(CONFIGS / "asymmetric.yaml"), "--log", str(tmp_path / "log")])
     assert status == 3 and "gave up" in capsys.readouterr().out
 
