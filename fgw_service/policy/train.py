@@ -37,7 +37,14 @@ from fgw_service import __version__
 from fgw_service.atomic import atomic_save, atomic_write_text
 from fgw_service.config import Scenario
 
-__all__ = ["TrainResult", "check_policy_fits", "train", "validate", "load_policy"]
+__all__ = [
+    "TrainResult",
+    "check_policy_fits",
+    "latest_checkpoint",
+    "load_policy",
+    "train",
+    "validate",
+]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
 
@@ -57,6 +64,12 @@ def _make_env(scenario: Scenario, seed: int):
         return env
 
     return _init
+
+
+def latest_checkpoint(out_dir: str | Path) -> tuple[int, Path] | None:
+    """The newest ``step_<N>.zip`` in a training directory's ``checkpoints/`` (what
+    ``--resume`` continues from) as ``(N, path)``, or None when it holds none."""
+    return _latest_checkpoint(Path(out_dir) / "checkpoints")
 
 
 def _latest_checkpoint(directory: Path) -> tuple[int, Path] | None:
@@ -260,24 +273,13 @@ def _load_dqn(path: str | Path, env=None):
 
 def check_policy_fits(model, scenario: Scenario, name: str = "policy") -> None:
     """ValueError in one line when ``model`` observes or acts in spaces other than the ones
-    ``scenario``'s env has (a policy trained on another scenario), before any flight or search."""
-    from fgw_service.policy.actions import Action
-    from fgw_service.policy.observation import ObservationBuilder
+    ``scenario``'s env has (a policy trained on another scenario), before any flight or search
+    (the reason: :func:`~fgw_service.policy.observation.policy_mismatch`)."""
+    from fgw_service.policy.observation import policy_mismatch
 
-    builder = ObservationBuilder.for_scenario(scenario)
-    shape = getattr(getattr(model, "observation_space", None), "shape", None)
-    if shape is not None and tuple(shape) != (builder.size,):
-        raise ValueError(
-            f"{name}: it observes vectors of shape {tuple(shape)}, scenario {scenario.name!r} "
-            f"gives {builder.size} values ({', '.join(builder.names)}): a policy trained on "
-            "another scenario?"
-        )
-    n = getattr(getattr(model, "action_space", None), "n", None)
-    if n is not None and int(n) != len(Action):
-        raise ValueError(
-            f"{name}: it chooses among {int(n)} actions, scenario {scenario.name!r}'s env has "
-            f"{len(Action)} ({', '.join(a.name for a in Action)})"
-        )
+    why = policy_mismatch(model, scenario, name=name)
+    if why is not None:
+        raise ValueError(why)
 
 
 def load_policy(path: str | Path, scenario: Scenario | None = None):

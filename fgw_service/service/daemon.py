@@ -53,7 +53,7 @@ import numpy as np
 from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
-from fgw_service.policy.observation import ObservationBuilder
+from fgw_service.policy.observation import ObservationBuilder, policy_mismatch
 from fgw_service.policy.rewards import BalanceReward
 from fgw_service.service.mavlink import BRAKE, COPTER_MODES, GUIDED, LOITER, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
@@ -105,6 +105,22 @@ class Policy(Protocol):
         ...
 
 
+class Controller(Protocol):
+    """A closed-loop controller the daemon can fly instead of a policy
+    (:class:`fgw_service.policy.relock.RelockController`): the next action from the time, the
+    FGW's setpoint, every node's position and each link's throughput over the last interval."""
+
+    def decide(
+        self,
+        time_s: float,
+        setpoint_m: Sequence[float],
+        positions_m: Any,
+        link_mbps: Sequence[float] | None,
+    ) -> int:
+        """The action for this decision."""
+        ...
+
+
 class _Liveness:
     """One vehicle's connection bookkeeping (wall clock)."""
 
@@ -127,7 +143,8 @@ class Service:
 
     Args:
         scenario: the validated scenario (its ``service`` block holds the daemon's settings).
-        policy: a loaded policy (``predict(obs, deterministic=True)``).
+        policy: a loaded policy (``predict(obs, deterministic=True)``), or a closed-loop
+            :class:`Controller` (``decide``: ``fgw-service run --controller relock``).
         links: one :class:`VehicleLink` per UAV, the FGW first, then the FAPs in order.
         record: the flight record to write.
         metrics: ``sitl``, ``model`` or ``iface`` (default: ``service.metrics``).
@@ -166,14 +183,12 @@ class Service:
         self.shim = ActionShim.for_scenario(s)
         self.reward = BalanceReward(s, self.topology)
         self.fence = Geofence.for_scenario(s)
-        space = getattr(policy, "observation_space", None)
-        shape = getattr(space, "shape", None)
-        if shape is not None and tuple(shape) != (self.builder.size,):
-            raise ValueError(
-                f"policy: it observes vectors of shape {tuple(shape)}, scenario {s.name!r} gives "
-                f"{self.builder.size} values ({', '.join(self.builder.names)}): a policy trained "
-                "on another scenario?"
-            )
+        #: a closed-loop controller (``decide``) rather than a policy (``predict``)
+        self.closed_loop = callable(getattr(policy, "decide", None))
+        self._controller_seen = 0  # the controller's events already recorded
+        mismatch = None if self.closed_loop else policy_mismatch(policy, s)
+        if mismatch is not None:
+            raise ValueError(mismatch)
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
         if not self.fence.min_z_m <= self.altitude_m <= self.fence.max_z_m:
             raise ValueError(
@@ -215,7 +230,8 @@ class Service:
         self, event: str, detail: str = "", level: int = logging.INFO, **extra: Any
     ) -> None:
         t = self.links[0].state.time_boot_s
-        log.log(level, "%s: %s", event, detail)
+        # marked, so that a console already showing the live view does not print it twice
+        log.log(level, "%s: %s", event, detail, extra={"fgw_event": event})
         self.record.event(event, detail, t_s=t, phase=self.phase.value, **extra)
         if self.view is not None:
             self.view.event(event, detail)
@@ -327,6 +343,8 @@ class Service:
 
     def _warm_up_policy(self) -> None:
         """One throw-away inference so the first real one is not torch's slow first call."""
+        if self.closed_loop:
+            return
         obs = np.zeros(self.builder.size, dtype=np.float32)
         self.policy.predict(obs, deterministic=True)
 
@@ -762,7 +780,11 @@ class Service:
         fgw = positions[self.topology.fgw.name]
         obs, raw = self.builder.from_positions(positions, tput, self.shim.setpoint_m)
         t0 = time.perf_counter()
-        action, _ = self.policy.predict(obs, deterministic=True)
+        if self.closed_loop:
+            action = self.policy.decide(t_s, self.shim.setpoint_m, positions, tput)
+            self._controller_events()
+        else:
+            action, _ = self.policy.predict(obs, deterministic=True)
         inference_ms = (time.perf_counter() - t0) * 1e3
         self.inference_ms.append(inference_ms)
         action = int(np.asarray(action).reshape(-1)[0])
@@ -799,6 +821,16 @@ class Service:
         )
         if self.view is not None:
             self.view.decision(line, self.names)
+
+    def _controller_events(self) -> None:
+        """A closed-loop controller's new events (its plan, each judgement and dip) into the
+        record as ``controller`` lines, so a flight shows why the FGW went where it did."""
+        events = getattr(self.policy, "events", None)
+        if not isinstance(events, list):
+            return
+        for event in events[self._controller_seen :]:
+            self.record.write("controller", **event)
+        self._controller_seen = len(events)
 
     def _refused(self, setpoint: np.ndarray, reason: str) -> None:
         self.refusals += 1

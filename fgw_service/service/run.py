@@ -9,7 +9,7 @@ import logging
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -27,6 +27,7 @@ __all__ = [
     "build_service",
     "run_service",
     "setup_logging",
+    "log_events_once",
     "RunResult",
 ]
 
@@ -102,6 +103,37 @@ def setup_logging(log_dir: Path, verbose: bool = False) -> None:
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
 
 
+class _ShownLive(logging.Filter):
+    """Drops the daemon's event records that the live view prints already (the daemon marks
+    them ``fgw_event``), so that the console shows each event once; the log file keeps all."""
+
+    def __init__(self, view: LiveView) -> None:
+        super().__init__()
+        self.view = view
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        event = getattr(record, "fgw_event", None)
+        return event is None or not self.view.shows(event)
+
+
+def log_events_once(view: LiveView) -> Callable[[], None]:
+    """Keep the console's log handlers (``setup_logging``'s stderr one) from repeating what
+    ``view`` shows; returns the function that undoes it."""
+    shown = _ShownLive(view)
+    handlers = [
+        h for h in logging.getLogger("fgw_service").handlers
+        if getattr(h, "_fgw_service", False) and not isinstance(h, logging.FileHandler)
+    ]
+    for h in handlers:
+        h.addFilter(shown)
+
+    def undo() -> None:
+        for h in handlers:
+            h.removeFilter(shown)
+
+    return undo
+
+
 def build_service(
     scenario: Scenario,
     policy: Any,
@@ -143,7 +175,8 @@ def _one_torch_thread() -> None:
 
 class RunResult(dict):
     """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, ``run`` (its id in
-    the record), inference times."""
+    the record), ``interrupted`` (the signal that stopped it, ``SIGINT`` or ``SIGTERM``, else
+    None), inference times."""
 
 
 def run_service(
@@ -172,10 +205,13 @@ def run_service(
         scenario, policy, endpoints, log_dir, metrics, quiet, stream, append=append
     )
     record = service.record
+    undo_filter = log_events_once(service.view) if service.view is not None else None
     previous: dict[int, Any] = {}
+    signalled: list[str] = []
     if handle_signals:
 
         def _stop(signum: int, _frame: Any) -> None:
+            signalled.append(signal.Signals(signum).name)
             service.request_stop(f"signal {signal.Signals(signum).name}")
 
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -184,6 +220,8 @@ def run_service(
         reason = service.run(duration_s=duration_s)
     finally:
         record.close()
+        if undo_filter is not None:
+            undo_filter()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     ms = service.inference_ms
@@ -193,6 +231,7 @@ def run_service(
         refusals=service.refusals,
         record=str(log_dir / RECORD_NAME),
         run=record.run_id,
+        interrupted=signalled[0] if signalled else ("SIGINT" if reason == "interrupted" else None),
         gave_up=service.gave_up,
         discontinuities=service.discontinuities,
         inference_ms_max=max(ms) if ms else None,
