@@ -199,9 +199,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     which = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
     print(
         f"{which}, episodes of {metrics['length_s']:g} s; last-20 s minimum "
-        "throughput at each horizon: " + ", ".join(
-            f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items()
-        )
+        "throughput at each horizon: "
+        + ", ".join(f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items())
     )
     for method, m in metrics["summary"].items():
         t90 = m["seconds_to_90pct_oracle"]
@@ -258,8 +257,9 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
             f"{m} {v['mean_fraction_of_oracle']:.1%} (worst {v['worst_fraction_of_oracle']:.1%})"
             for m, v in agg.items()
         ]
-        print(f"{h}: mean share of the fresh oracle over {len(files)} scenarios: "
-              + ", ".join(parts))
+        print(
+            f"{h}: mean share of the fresh oracle over {len(files)} scenarios: " + ", ".join(parts)
+        )
     out = Path(args.out)
     print(f"wrote {out / 'suite.json'}, {out / 'suite.md'} and {out / 'scenarios'}/*/metrics.json")
     return 0
@@ -290,10 +290,15 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="comma-separated methods among policy, equal_snr, midpoint, centroid, relock "
         "(default: the policy when there is one, every applicable baseline, relock)",
     )
-    p.add_argument("--episodes", type=positive_int, default=1,
-                   help="episodes (seeds) per method")
-    p.add_argument("--first-seed", "--seed", dest="first_seed", type=non_negative_int,
-                   default=0, help="first evaluation seed")
+    p.add_argument("--episodes", type=positive_int, default=1, help="episodes (seeds) per method")
+    p.add_argument(
+        "--first-seed",
+        "--seed",
+        dest="first_seed",
+        type=non_negative_int,
+        default=0,
+        help="first evaluation seed",
+    )
     p.add_argument(
         "--length-s",
         type=_length,
@@ -309,10 +314,16 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
         "included; adds a screen and a few env episodes per evaluation seed; never in --suite)",
     )
-    p.add_argument("--workers", type=positive_int, default=1,
-                   help="--suite: local worker processes")
-    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
-                   help="--suite: run on Ray (a local Ray, or the cluster at ADDRESS)")
+    p.add_argument(
+        "--workers", type=positive_int, default=1, help="--suite: local worker processes"
+    )
+    p.add_argument(
+        "--ray",
+        nargs="?",
+        const=True,
+        metavar="ADDRESS",
+        help="--suite: run on Ray (a local Ray, or the cluster at ADDRESS)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.set_defaults(func=_cmd_evaluate)
 
@@ -357,6 +368,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
             binary=args.ns3,
             methods=args.method,
             seeds=args.seeds,
+            model_runs=args.model_runs,
             progress=say,
         )
     except Ns3NotInstalled as exc:
@@ -395,6 +407,12 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     p.add_argument("dir", metavar="DIR", help="an evaluate output directory")
     p.add_argument("--runs", type=positive_int, default=5, help="ns-3 runs per flight")
     p.add_argument("--jobs", type=positive_int, default=1, help="ns-3 processes at a time")
+    p.add_argument(
+        "--model-runs",
+        type=positive_int,
+        default=20,
+        help="the radio model's replays of each flight (fresh link seeds)",
+    )
     p.add_argument("--method", action="append", help="replay only this method (repeatable)")
     p.add_argument("--seeds", type=_seed_list, help="replay only these seeds: 0-5 or 0,3,7")
     p.add_argument(

@@ -15,7 +15,9 @@ where they end, :data:`ORACLE_WARMUP_S` then :data:`ORACLE_MEASURE_S`), and per 
 with ``per_link`` traffic; the Backhaul link and each FAP's flow with ``relayed``) the share of
 runs that end *locked*: the unit's last-20 s mean below :data:`LOCK_FRACTION` of what a fresh
 link settles at there (the radio model's settled level at the unit's median distance over the
-last 20 s, one threshold for both simulators). The model has one run per seed, ns-3 ``runs``.
+last 20 s, one threshold for both simulators). The model is judged twice: its evaluated
+(closed-loop) run, one per seed, and its replay of the same flights with fresh link seeds
+(:func:`model_replay`), as many draws as ns-3's, the like-for-like comparison.
 """
 
 from __future__ import annotations
@@ -38,13 +40,14 @@ from fgw_service.atomic import atomic_write_text
 from fgw_service.config import LinkSettings
 from fgw_service.policy.episode import LAST_S
 from fgw_service.policy.flights import read_flights
-from fgw_service.radio import sweep
+from fgw_service.radio import Link, relay_throughput, sweep
 from fgw_service.world import link_params
 
 __all__ = [
     "LOCK_FRACTION",
     "Ns3NotInstalled",
     "compare",
+    "model_replay",
     "find_ns3",
     "fisher_exact",
     "locked_units",
@@ -244,6 +247,52 @@ def _run_harness(
     return time.monotonic() - t0
 
 
+# --- the model on the same flights -------------------------------------------------------------
+#: link seeds of the model's replay: far from the World's (drawn from the episode's generator)
+MODEL_REPLAY_SEED = 900_000
+
+
+def model_replay(
+    doc: Mapping[str, Any], flight: Mapping[str, Any], runs: int
+) -> dict[int, np.ndarray]:
+    """The radio model flown along one recorded flight ``runs`` times with fresh link seeds:
+    run -> array (bins, links) in ns-3's replay format (with ``relayed`` traffic, link 0 is the
+    Backhaul link's throughput and link k >= 1 its FAP's flow, composed by the relay rule), so
+    that both simulators' runs on the same open-loop path are judged alike. The evaluation's
+    own run is one closed-loop draw; this gives the model as many draws as ns-3."""
+    dt = float(doc["sample_interval_s"])
+    per = round(float(doc["decision_interval_s"]) / dt)
+    dist = [np.asarray(d, dtype=float) for d in flight["link_distances_m"]]
+    n_bins = len(dist[0]) // per
+    relayed = doc["traffic"] == "relayed"
+    out = {}
+    for r in range(1, runs + 1):
+        links = []
+        for i, lk in enumerate(doc["links"]):
+            st = LinkSettings(source=lk["source"], sink=lk["sink"], **lk["settings"])
+            links.append(
+                Link(
+                    link_params(st),
+                    rate_manager=st.rate_manager,
+                    error_model=st.error_model,
+                    seed=MODEL_REPLAY_SEED + 1000 * r + i + 100 * int(flight["seed"]),
+                    offered_load_mbps=float(lk["offered_load_mbps"]),
+                    packet_bytes=st.packet_bytes,
+                    constant_mcs=7 if st.constant_mcs is None else st.constant_mcs,
+                )
+            )
+        bins = np.zeros((n_bins, len(links)))
+        for b in range(n_bins):
+            for i, link in enumerate(links):
+                bins[b, i] = link.advance(dist[i][b * per : (b + 1) * per], dt).throughput_mbps
+            if relayed:
+                offered = [float(lk["settings"]["offered_load_mbps"]) for lk in doc["links"][1:]]
+                rule = relay_throughput(bins[b, 0], list(bins[b, 1:]), offered)
+                bins[b, 1:] = rule.flow_mbps
+        out[r] = bins
+    return out
+
+
 # --- judging -------------------------------------------------------------------------------
 def units(doc: Mapping[str, Any]) -> list[tuple[str, int]]:
     """The units whose lock is judged, (name, link index): every link with ``per_link``
@@ -332,9 +381,11 @@ def compare(
     ns3_runs: Mapping[str, Sequence[dict[int, np.ndarray]]],
     ns3_oracle: dict[int, np.ndarray] | None,
     levels: SettledLevels | None = None,
+    model_runs: Mapping[str, Sequence[dict[int, np.ndarray]]] | None = None,
 ) -> dict[str, Any]:
-    """The model's figures beside ns-3's: per method, over its flights (model: one run per
-    seed, from ``metrics.json``; ns-3: every run of each flight's replay)."""
+    """The model's figures beside ns-3's: per method, over its flights (model: one closed-loop
+    run per seed, from ``metrics.json``, and, given ``model_runs``, the model's replay of the
+    same flights (:func:`model_replay`); ns-3: every run of each flight's replay)."""
     levels = levels or SettledLevels(doc)
     last = max(1, int(round(LAST_S / doc["decision_interval_s"])))
     balanced = _balanced_links(doc)
@@ -373,7 +424,17 @@ def compare(
             per_flight.append(
                 {"seed": flight["seed"], "model_mbps": model_min[-1], "ns3_mbps": flight_ns3}
             )
-        m_lock, n_lock = np.asarray(model_lock), np.asarray(ns3_lock)
+        rep_min, rep_lock = [], []
+        if model_runs is not None:
+            for k, (flight, replays) in enumerate(zip(flights, model_runs[method], strict=True)):
+                dist = _last_distances(doc, flight, last)
+                per_flight[k]["model_replay_mbps"] = []
+                for bins in replays.values():
+                    tail = bins[-last:].mean(axis=0)
+                    rep_min.append(float(min(tail[i] for i in balanced)))
+                    per_flight[k]["model_replay_mbps"].append(rep_min[-1])
+                    rep_lock.append(locked_units(doc, list(tail), dist, levels))
+        m_lock, n_lock, r_lock = np.asarray(model_lock), np.asarray(ns3_lock), np.asarray(rep_lock)
         lock = {}
         for j, name in enumerate(names):
             a, c = int(m_lock[:, j].sum()), int(n_lock[:, j].sum())
@@ -384,6 +445,13 @@ def compare(
                 "ns3_runs": len(n_lock),
                 "fisher_p": fisher_exact(a, len(m_lock) - a, c, len(n_lock) - c),
             }
+            if rep_lock:
+                e = int(r_lock[:, j].sum())
+                lock[name]["model_replay_locked"] = e
+                lock[name]["model_replay_runs"] = len(r_lock)
+                lock[name]["model_replay_fisher_p"] = fisher_exact(
+                    e, len(r_lock) - e, c, len(n_lock) - c
+                )
         entry = {
             "seeds": [f["seed"] for f in flights],
             "model_mbps": float(np.mean(model_min)),
@@ -392,6 +460,9 @@ def compare(
             "lock": lock,
             "flights": per_flight,
         }
+        if rep_min:
+            entry["model_replay_mbps"] = float(np.mean(rep_min))
+            entry["model_replay_fraction_of_oracle"] = float(np.mean(rep_min)) / model_oracle
         if ns3_oracle_mbps:
             entry["ns3_fraction_of_oracle"] = float(np.mean(ns3_min)) / ns3_oracle_mbps
         out[method] = entry
@@ -411,27 +482,41 @@ def report_markdown(rep: Mapping[str, Any]) -> str:
         f"scenario {rep['scenario']}: fresh oracle, model {rep['model_oracle_mbps']:.2f}, "
         f"ns-3 {'-' if o is None else f'{o:.2f}'} Mbit/s",
         "",
-        "| method | seeds | ns-3 runs | model Mbit/s (% oracle) | ns-3 Mbit/s (% oracle) |",
+        "| method | seeds | model, evaluated (% oracle) | model, replayed (% oracle) | "
+        "ns-3, replayed (% oracle) |",
         "| --- | --- | --- | --- | --- |",
     ]
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f} %"
+
     for method, e in rep["methods"].items():
-        n = next(iter(e["lock"].values()))["ns3_runs"]
-        ns3_pct = e.get("ns3_fraction_of_oracle")
+        rep_mbps = e.get("model_replay_mbps")
         lines.append(
-            f"| {method} | {len(e['seeds'])} | {n} | {e['model_mbps']:.2f} "
-            f"({100 * e['model_fraction_of_oracle']:.0f} %) | {e['ns3_mbps']:.2f} "
-            f"({'-' if ns3_pct is None else f'{100 * ns3_pct:.0f} %'}) |"
+            f"| {method} | {len(e['seeds'])} | {e['model_mbps']:.2f} "
+            f"({pct(e['model_fraction_of_oracle'])}) | "
+            f"{'-' if rep_mbps is None else f'{rep_mbps:.2f}'} "
+            f"({pct(e.get('model_replay_fraction_of_oracle'))}) | {e['ns3_mbps']:.2f} "
+            f"({pct(e.get('ns3_fraction_of_oracle'))}) |"
         )
     lines += [
         "",
-        "| method | unit | model locked | ns-3 locked | Fisher p |",
-        "| --- | --- | --- | --- | --- |",
+        "| method | unit | model, evaluated | model, replayed | ns-3, replayed | Fisher p "
+        "(replayed) |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     for method, e in rep["methods"].items():
         for unit, lk in e["lock"].items():
+            replayed = (
+                f"{lk['model_replay_locked']}/{lk['model_replay_runs']}"
+                if "model_replay_locked" in lk
+                else "-"
+            )
+            p_rep = lk.get("model_replay_fisher_p")
             lines.append(
-                f"| {method} | {unit} | {lk['model_locked']}/{lk['model_runs']} | "
-                f"{lk['ns3_locked']}/{lk['ns3_runs']} | {lk['fisher_p']:.3f} |"
+                f"| {method} | {unit} | {lk['model_locked']}/{lk['model_runs']} | {replayed} | "
+                f"{lk['ns3_locked']}/{lk['ns3_runs']} | "
+                f"{'-' if p_rep is None else f'{p_rep:.3f}'} |"
             )
     return "\n".join(lines) + "\n"
 
@@ -444,11 +529,13 @@ def replay(
     binary: str | Path | None = None,
     methods: Sequence[str] | None = None,
     seeds: Sequence[int] | None = None,
+    model_runs: int = 20,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Replay every flight of an evaluation in ns-3 (``runs`` runs each, ``jobs`` at a time),
-    plus ns-3's fresh oracle; write ``DIR/ns3/report.json`` and ``report.md``; return the
-    report. Flights already replayed (their CSV in ``DIR/ns3/``) are not run again. ``methods``
+    plus ns-3's fresh oracle, and the radio model along the same flights (``model_runs`` link
+    seeds each, :func:`model_replay`); write ``DIR/ns3/report.json`` and ``report.md``; return
+    the report. Flights already replayed (their CSV in ``DIR/ns3/``) are not run again. ``methods``
     and ``seeds`` restrict the replay (and the report) to those flights."""
     if runs < 1 or jobs < 1:
         raise ValueError(f"runs and jobs must be >= 1, got {runs} and {jobs}")
@@ -489,8 +576,13 @@ def replay(
         m: [read_replay_csv(out / f"{m}_seed{f['seed']}_runs{runs}.csv") for f in fl]
         for m, fl in doc["flights"].items()
     }
-    rep = compare(doc, metrics, ns3_runs, read_replay_csv(out / f"oracle_runs{runs}.csv"))
+    say(f"the radio model on the same flights, {model_runs} runs each")
+    mine = {m: [model_replay(doc, f, model_runs) for f in fl] for m, fl in doc["flights"].items()}
+    rep = compare(
+        doc, metrics, ns3_runs, read_replay_csv(out / f"oracle_runs{runs}.csv"), model_runs=mine
+    )
     rep["runs"] = runs
+    rep["model_replay_runs"] = model_runs
     rep["replay_wall_s"] = round(wall, 1)
     atomic_write_text(out / "report.json", json.dumps(rep, indent=1) + "\n")
     atomic_write_text(out / "report.md", report_markdown(rep))

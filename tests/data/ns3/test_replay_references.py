@@ -4,10 +4,13 @@ tools/ns3/replay_references.sh) against the radio model on the same flights; no 
 Each directory holds the evaluation (``metrics.json.gz``: the model's runs, one per seed;
 ``flights.json.gz``: what every link saw), ns-3's replays of the seeds replayed
 (``METHOD_seedK_runs5.csv``, ``oracle_runs5.csv``) and the report ``fgw-service replay`` wrote.
-The tests recompute the comparison from those files and check the issue's targets per method:
+The tests recompute the comparison from those files and check the issue's targets per method,
+on the radio model's replay of the same flights (20 link seeds a flight, as many draws as
+ns-3's; the evaluation's own closed-loop run is one draw a seed and is reported, not tested):
 the model's share of runs that end locked within ns-3's (Fisher exact p > 0.05, per unit) and
 the model's mean within 3 points of its fresh oracle of ns-3's mean (of ns-3's fresh oracle).
-Where the model misses a target the test is an ``xfail`` that names the measured gap.
+Where the model misses a target the test is an ``xfail`` that names the measured gap. The full
+recomputation of the model's replays is ``slow``; a fast test recomputes one flight's.
 """
 
 from __future__ import annotations
@@ -18,7 +21,13 @@ from pathlib import Path
 import pytest
 
 from fgw_service.policy.flights import read_flights
-from fgw_service.policy.replay import compare, read_metrics, read_replay_csv, select_flights
+from fgw_service.policy.replay import (
+    compare,
+    model_replay,
+    read_metrics,
+    read_replay_csv,
+    select_flights,
+)
 
 DATA = Path(__file__).resolve().parent / "replay"
 SCENARIOS = (
@@ -33,46 +42,70 @@ POINTS = 3.0
 #: (scenario, method) -> why the model misses the target there (measured on these files)
 KNOWN_GAPS: dict[tuple[str, str, str], str] = {
     ("asymmetric", "policy", "mean"): (
-        "the model's policy flights reach 98.1 % of its fresh oracle, ns-3's 85.9 % (+12.2 "
-        "points, seeds 0-2): in ns-3 7 of 15 runs end with the Backhaul link and 5 of 15 with "
-        "the FAP link one MCS below a fresh link's level, in the model 0 of 3 (too few model "
-        "runs for Fisher's test to tell, p 0.25 and 0.52)"
+        "on the policy's flights (seeds 0-2) the model replayed reaches 90.3 % of its fresh "
+        "oracle, ns-3 85.9 % (+4.4 points): the FAP link ends one MCS low in 14 of 60 model "
+        "runs against 5 of 15 in ns-3 (Fisher p 0.51, agreeing), the rest is the level of the "
+        "unlocked runs; the evaluated (closed-loop) runs said 98.1 %, 0 of 3 locked"
     ),
 }
 
 
+def _saved(name: str) -> dict:
+    return json.loads((DATA / name / "report.json").read_text())
+
+
+def _doc(name: str, saved: dict) -> dict:
+    seeds = sorted({s for e in saved["methods"].values() for s in e["seeds"]})
+    return select_flights(read_flights(DATA / name), list(saved["methods"]), seeds)
+
+
 def _recompute(name: str) -> tuple[dict, dict]:
     d = DATA / name
-    saved = json.loads((d / "report.json").read_text())
-    doc = read_flights(d)
-    seeds = sorted({s for e in saved["methods"].values() for s in e["seeds"]})
-    doc = select_flights(doc, list(saved["methods"]), seeds)
+    saved = _saved(name)
+    doc = _doc(name, saved)
     runs = saved["runs"]
     ns3 = {
         m: [read_replay_csv(d / f"{m}_seed{f['seed']}_runs{runs}.csv") for f in fl]
         for m, fl in doc["flights"].items()
     }
-    rep = compare(doc, read_metrics(d), ns3, read_replay_csv(d / f"oracle_runs{runs}.csv"))
-    return saved, rep
-
-
-@pytest.fixture(scope="module", params=SCENARIOS)
-def recomputed(request) -> tuple[str, dict, dict]:
-    saved, rep = _recompute(request.param)
-    return request.param, saved, rep
+    mine = {
+        m: [model_replay(doc, f, saved["model_replay_runs"]) for f in fl]
+        for m, fl in doc["flights"].items()
+    }
+    oracle = read_replay_csv(d / f"oracle_runs{runs}.csv")
+    return saved, compare(doc, read_metrics(d), ns3, oracle, model_runs=mine)
 
 
 def test_references_exist() -> None:
     assert SCENARIOS, f"no replay references under {DATA}"
 
 
-def test_the_committed_report_is_what_the_files_say(recomputed) -> None:
-    name, saved, rep = recomputed
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_one_flight_replays_in_the_model_as_committed(name) -> None:
+    """The model's replay is deterministic: one flight's, recomputed, is the report's."""
+    saved = _saved(name)
+    doc = _doc(name, saved)
+    method = next(iter(saved["methods"]))
+    flight = doc["flights"][method][0]
+    got = model_replay(doc, flight, saved["model_replay_runs"])
+    want = saved["methods"][method]["flights"][0]["model_replay_mbps"]
+    d = DATA / name
+    ns3 = read_replay_csv(d / f"{method}_seed{flight['seed']}_runs{saved['runs']}.csv")
+    one = {**doc, "flights": {method: [flight]}}
+    rep = compare(one, read_metrics(d), {method: [ns3]}, None, model_runs={method: [got]})
+    assert rep["methods"][method]["flights"][0]["model_replay_mbps"] == pytest.approx(want)
+    assert len(ns3) == saved["runs"] >= 5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_committed_report_is_what_the_files_say(name) -> None:
+    saved, rep = _recompute(name)
     assert rep["ns3_oracle_mbps"] == pytest.approx(saved["ns3_oracle_mbps"], abs=1e-6)
     for method, e in saved["methods"].items():
         got = rep["methods"][method]
-        assert got["model_mbps"] == pytest.approx(e["model_mbps"], abs=1e-6)
-        assert got["ns3_mbps"] == pytest.approx(e["ns3_mbps"], abs=1e-6)
+        for key in ("model_mbps", "ns3_mbps", "model_replay_mbps"):
+            assert got[key] == pytest.approx(e[key], abs=1e-6), key
         assert got["lock"] == e["lock"]
         assert all(len(f["ns3_mbps"]) == saved["runs"] >= 5 for f in got["flights"])
 
@@ -80,22 +113,23 @@ def test_the_committed_report_is_what_the_files_say(recomputed) -> None:
 def _targets(name: str, method: str, rep: dict) -> list[tuple[str, bool, str]]:
     e = rep["methods"][method]
     out = []
-    gap = 100 * (e["model_fraction_of_oracle"] - e["ns3_fraction_of_oracle"])
+    gap = 100 * (e["model_replay_fraction_of_oracle"] - e["ns3_fraction_of_oracle"])
     out.append(
         (
             "mean",
             abs(gap) <= POINTS,
-            f"model {100 * e['model_fraction_of_oracle']:.1f} % of its fresh oracle, ns-3 "
-            f"{100 * e['ns3_fraction_of_oracle']:.1f} % ({gap:+.1f} points)",
+            f"model {100 * e['model_replay_fraction_of_oracle']:.1f} % of its fresh oracle, "
+            f"ns-3 {100 * e['ns3_fraction_of_oracle']:.1f} % ({gap:+.1f} points)",
         )
     )
     for unit, lk in e["lock"].items():
+        p = lk["model_replay_fisher_p"]
         out.append(
             (
                 unit,
-                lk["fisher_p"] > FISHER_P,
-                f"{unit} locked: model {lk['model_locked']}/{lk['model_runs']}, ns-3 "
-                f"{lk['ns3_locked']}/{lk['ns3_runs']} (Fisher p {lk['fisher_p']:.3g})",
+                p > FISHER_P,
+                f"{unit} locked: model {lk['model_replay_locked']}/{lk['model_replay_runs']}, "
+                f"ns-3 {lk['ns3_locked']}/{lk['ns3_runs']} (Fisher p {p:.3g})",
             )
         )
     return out
@@ -117,8 +151,8 @@ def _cases() -> list:
 
 @pytest.mark.parametrize(("name", "method", "target"), _cases())
 def test_the_model_agrees_with_ns3_on_the_replayed_flights(name, method, target) -> None:
-    _, rep = _recompute(name)
-    for what, ok, text in _targets(name, method, rep):
+    """On the committed report (which the slow test recomputes from the files)."""
+    for what, ok, text in _targets(name, method, _saved(name)):
         if what == target:
             assert ok, text
             return
