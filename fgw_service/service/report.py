@@ -277,7 +277,8 @@ def draw_figures(
             float(height),
             tracks,
             marks,
-            title=f"{start.get('scenario')}: the daemon's flight ({start.get('metrics')} metrics)",
+            title=f"{start.get('scenario')}: the daemon's flight (link metrics: "
+            f"{start.get('metrics')})",
             styles=styles,
         )
     ]
@@ -313,7 +314,8 @@ def draw_figures(
             series,
             "FGW clock (s; a restarted autopilot's carried on)" if shifted else "FGW clock (s)",
             "throughput over each decision interval (Mbit/s)",
-            title=f"{start.get('scenario')}: the nodes whose minimum the policy raises"
+            title=f"{start.get('scenario')}: throughput of the nodes whose minimum the policy "
+            "raises"
             + (" (solid) and the links (dashed)" if len(series) > len(nodes) else ""),
             hlines=None if oracle_min_mbps is None else {
                 "oracle (min over nodes)": float(oracle_min_mbps)

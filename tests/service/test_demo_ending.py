@@ -111,3 +111,35 @@ def test_run_service_says_which_signal_stopped_it(tmp_path) -> None:
     result = run_service(scenario, _Stay(), endpoints, tmp_path / "log", quiet=True)
     assert result["interrupted"] == "SIGINT" and result["reason"] == "signal SIGINT"
     assert signal.getsignal(signal.SIGINT) is ours
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_real_demo_exits_130_with_a_partial_summary(tmp_path) -> None:
+    """The whole chain: the SITL subprocess, the daemon, SIGINT mid-flight (about a minute)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "demo"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fgw_service", "demo", "--out", str(out), "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        deadline = time.monotonic() + 240
+        record = out / "flight.jsonl"
+        while time.monotonic() < deadline and proc.poll() is None:
+            if record.is_file() and record.read_text().count('"type":"decision"') >= 5:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "the demo ended before five decisions"
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
+    assert proc.returncode == 130, stderr
+    assert "PARTIAL FLIGHT: interrupted" in stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["partial"] is True and summary["interrupted"] == "SIGINT"
+    assert 5 <= summary["decisions"] < summary["planned_decisions"]
