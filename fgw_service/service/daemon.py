@@ -80,6 +80,9 @@ GIVE_UP_CONFIRM_S = 3.0
 GIVE_UP_RETRY_S = 0.5
 #: A vehicle's clock going back by more than this (s) between two positions is a restart.
 CLOCK_BACKSTEP_S = 1.0
+#: The autopilot's boot epoch (SYSTEM_TIME: wall time minus boot time) moving by more than this
+#: (s) means it rebooted; GPS-disciplined wall time and a steady clock keep it within ms.
+BOOT_EPOCH_TOLERANCE_S = 2.0
 #: A position jump is judged against this multiple of the horizontal speed limit.
 JUMP_SPEED_FACTOR = 1.5
 _GIVE_UP_MODES = {"LOITER": LOITER, "BRAKE": BRAKE}
@@ -136,6 +139,7 @@ class _Liveness:
         self.checked_seq = 0  # the last position judged for continuity (this connection)
         # the last position judged (sysid, vehicle clock s, venue ENU), across reconnections
         self.last_sample: tuple[int | None, float, np.ndarray] | None = None
+        self.boot_epoch_s: float | None = None  # the boot epoch last seen, across reconnections
 
 
 class Service:
@@ -467,6 +471,7 @@ class Service:
     def _continuity(self, i: int) -> None:
         """Judge vehicle ``i``'s newest position against the previous one (see the module)."""
         lv, s = self._live[i], self.links[i].state
+        self._boot_epoch(i)
         if s.position_seq == lv.checked_seq or s.position_m is None or s.time_boot_s is None:
             return
         lv.checked_seq = s.position_seq
@@ -482,6 +487,7 @@ class Service:
         if dt < -CLOCK_BACKSTEP_S:
             kinds.append("clock")
             reasons.append(f"boot time went back from {before[1]:.1f} s to {here[1]:.1f} s")
+            lv.boot_epoch_s = None  # said here: the new boot's epoch is taken without a word
         jump = float(np.hypot(*(here[2][:2] - before[2][:2])))
         allowed = (
             self.cfg.position_jump_margin_m
@@ -495,6 +501,28 @@ class Service:
             )
         if kinds:
             self._discontinuity(i, kinds, reasons, before, here)
+
+    def _boot_epoch(self, i: int) -> None:
+        """A reboot seen by SYSTEM_TIME's boot epoch, even when the new clock has run past the
+        old one (a restart quicker than the time flown before it)."""
+        lv, s = self._live[i], self.links[i].state
+        epoch = s.boot_epoch_s
+        if epoch is None:
+            return
+        before, lv.boot_epoch_s = lv.boot_epoch_s, epoch
+        if before is None or abs(epoch - before) <= BOOT_EPOCH_TOLERANCE_S:
+            return
+        if s.position_m is None or s.time_boot_s is None or lv.last_sample is None:
+            lv.boot_epoch_s = before  # judged once a position has come
+            return
+        here = (s.sysid, float(s.time_boot_s), np.array(s.position_m, dtype=float))
+        self._discontinuity(
+            i,
+            ["clock"],
+            [f"the autopilot rebooted (SYSTEM_TIME's boot epoch moved by {epoch - before:+.1f} s)"],
+            lv.last_sample,
+            here,
+        )
 
     def _discontinuity(
         self,

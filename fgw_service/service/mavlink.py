@@ -155,6 +155,9 @@ class VehicleState:
     local_ned_m: np.ndarray | None = None  # as received
     position_seq: int = 0  # how many positions have arrived on this connection
     clock_restarts: int = 0  # the vehicle's clock stepped back beyond REORDER_WINDOW_S
+    # when the autopilot booted (Unix s: SYSTEM_TIME's wall time minus its boot time); another
+    # value later means it rebooted, even when its new clock has passed the old one
+    boot_epoch_s: float | None = None
     stale: int = 0  # late (out-of-order) messages ignored
     origin_offset_m: np.ndarray | None = None  # venue ENU of the local frame's origin
     named_values: dict[str, tuple[float, float]] = field(default_factory=dict)  # name: (t, v)
@@ -343,6 +346,8 @@ class VehicleLink:
             self._origin_from_pair()
         elif mtype == "SYSTEM_TIME":
             self._set_time(msg.time_boot_ms)
+            if msg.time_unix_usec > 0:  # 0: the autopilot knows no wall time (no GPS yet)
+                s.boot_epoch_s = msg.time_unix_usec * 1e-6 - msg.time_boot_ms * 1e-3
         elif mtype == "EXTENDED_SYS_STATE":
             s.landed = int(msg.landed_state) == _MAV_LANDED_STATE_ON_GROUND
         elif mtype == "NAMED_VALUE_FLOAT":

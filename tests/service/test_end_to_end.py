@@ -163,6 +163,9 @@ def test_sitl_killed_and_restarted(tmp_path, sitl_factory, oracle_asymmetric):
     assert "resumed" in events[events.index("reconnected") :]
     after = daemon.decisions()[-1]
     assert after["sent"]
+    # the restarted autopilots' clocks began again at 0: a discontinuity each, recorded
+    restarted = {e["vehicle"] for e in daemon.events("discontinuity") if "clock" in e["kinds"]}
+    assert restarted == {"fgw", "fap"}
 
 
 def test_silent_fap_holds_then_resumes(tmp_path, sitl_factory, oracle_asymmetric):

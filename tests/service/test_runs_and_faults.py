@@ -264,3 +264,20 @@ def test_late_or_duplicated_datagrams_never_undo_newer_state(tmp_path):
     for msg in _packets((pos(60000, 20.0), 40), (pos(1000, 0.5), 2)):
         link._apply(msg)
     assert link.state.clock_restarts == 1 and link.state.time_boot_s == 1.0
+
+
+def test_a_reboot_quicker_than_the_flight_is_seen_by_the_boot_epoch(tmp_path):
+    """An autopilot whose new clock has already passed the old one cannot be told by the
+    clock alone: SYSTEM_TIME's boot epoch (wall time minus boot time) moves, and says so."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    fgw.state.boot_epoch_s = 1.8e9
+    _drive(svc, [fgw, fap], clock, 4.0)
+    fgw.state.boot_epoch_s = 1.8e9 + 0.5  # jitter: no reboot
+    _drive(svc, [fgw, fap], clock, 2.0)
+    assert not _events(tmp_path, "discontinuity")
+    fgw.t_boot += 30.0  # the new boot's clock is ahead of the old one's
+    fgw.state.boot_epoch_s = 1.8e9 + 40.0
+    _drive(svc, [fgw, fap], clock, 2.0)
+    (disc,) = _events(tmp_path, "discontinuity")
+    assert disc["kinds"] == ["clock"]
+    assert "rebooted" in disc["detail"] and "+39.5 s" in disc["detail"]
