@@ -53,7 +53,7 @@ import numpy as np
 from fgw_service.config import Scenario
 from fgw_service.flight.frames import GeoFrame
 from fgw_service.policy.actions import Action, ActionShim
-from fgw_service.policy.observation import ObservationBuilder
+from fgw_service.policy.observation import ObservationBuilder, policy_mismatch
 from fgw_service.policy.rewards import BalanceReward
 from fgw_service.service.mavlink import BRAKE, COPTER_MODES, GUIDED, LOITER, VehicleLink
 from fgw_service.service.metrics import LinkMetrics, MetricsSource, make_metrics
@@ -65,8 +65,11 @@ __all__ = ["Phase", "Service", "Policy"]
 
 log = logging.getLogger("fgw_service.service")
 
-#: How long (wall s) a decision may wait for the interval's link metrics before going ahead.
+#: How long (wall s) a decision may wait for the interval's link metrics before going ahead,
+#: and at most this fraction of an interval of the vehicle's clock: 0.3 wall s are several
+#: intervals of a sped-up SITL, and waiting them would skip decisions whenever a metric is lost.
 METRICS_GRACE_S = 0.3
+METRICS_GRACE_INTERVALS = 0.5
 #: Commands of the start-up sequence are repeated this often (wall s) until they take effect.
 COMMAND_RETRY_S = 1.0
 #: The FGW counts as airborne at this fraction of the take-off altitude.
@@ -77,6 +80,9 @@ GIVE_UP_CONFIRM_S = 3.0
 GIVE_UP_RETRY_S = 0.5
 #: A vehicle's clock going back by more than this (s) between two positions is a restart.
 CLOCK_BACKSTEP_S = 1.0
+#: The autopilot's boot epoch (SYSTEM_TIME: wall time minus boot time) moving by more than this
+#: (s) means it rebooted; GPS-disciplined wall time and a steady clock keep it within ms.
+BOOT_EPOCH_TOLERANCE_S = 2.0
 #: A position jump is judged against this multiple of the horizontal speed limit.
 JUMP_SPEED_FACTOR = 1.5
 _GIVE_UP_MODES = {"LOITER": LOITER, "BRAKE": BRAKE}
@@ -102,6 +108,22 @@ class Policy(Protocol):
         ...
 
 
+class Controller(Protocol):
+    """A closed-loop controller the daemon can fly instead of a policy
+    (:class:`fgw_service.policy.relock.RelockController`): the next action from the time, the
+    FGW's setpoint, every node's position and each link's throughput over the last interval."""
+
+    def decide(
+        self,
+        time_s: float,
+        setpoint_m: Sequence[float],
+        positions_m: Any,
+        link_mbps: Sequence[float] | None,
+    ) -> int:
+        """The action for this decision."""
+        ...
+
+
 class _Liveness:
     """One vehicle's connection bookkeeping (wall clock)."""
 
@@ -117,6 +139,7 @@ class _Liveness:
         self.checked_seq = 0  # the last position judged for continuity (this connection)
         # the last position judged (sysid, vehicle clock s, venue ENU), across reconnections
         self.last_sample: tuple[int | None, float, np.ndarray] | None = None
+        self.boot_epoch_s: float | None = None  # the boot epoch last seen, across reconnections
 
 
 class Service:
@@ -124,7 +147,8 @@ class Service:
 
     Args:
         scenario: the validated scenario (its ``service`` block holds the daemon's settings).
-        policy: a loaded policy (``predict(obs, deterministic=True)``).
+        policy: a loaded policy (``predict(obs, deterministic=True)``), or a closed-loop
+            :class:`Controller` (``decide``: ``fgw-service run --controller relock``).
         links: one :class:`VehicleLink` per UAV, the FGW first, then the FAPs in order.
         record: the flight record to write.
         metrics: ``sitl``, ``model`` or ``iface`` (default: ``service.metrics``).
@@ -163,14 +187,12 @@ class Service:
         self.shim = ActionShim.for_scenario(s)
         self.reward = BalanceReward(s, self.topology)
         self.fence = Geofence.for_scenario(s)
-        space = getattr(policy, "observation_space", None)
-        shape = getattr(space, "shape", None)
-        if shape is not None and tuple(shape) != (self.builder.size,):
-            raise ValueError(
-                f"policy: it observes vectors of shape {tuple(shape)}, scenario {s.name!r} gives "
-                f"{self.builder.size} values ({', '.join(self.builder.names)}): a policy trained "
-                "on another scenario?"
-            )
+        #: a closed-loop controller (``decide``) rather than a policy (``predict``)
+        self.closed_loop = callable(getattr(policy, "decide", None))
+        self._controller_seen = 0  # the controller's events already recorded
+        mismatch = None if self.closed_loop else policy_mismatch(policy, s)
+        if mismatch is not None:
+            raise ValueError(mismatch)
         self.altitude_m = self.cfg.takeoff_altitude_m or s.venue.altitude_m
         if not self.fence.min_z_m <= self.altitude_m <= self.fence.max_z_m:
             raise ValueError(
@@ -325,6 +347,8 @@ class Service:
 
     def _warm_up_policy(self) -> None:
         """One throw-away inference so the first real one is not torch's slow first call."""
+        if self.closed_loop:
+            return
         obs = np.zeros(self.builder.size, dtype=np.float32)
         self.policy.predict(obs, deterministic=True)
 
@@ -447,6 +471,7 @@ class Service:
     def _continuity(self, i: int) -> None:
         """Judge vehicle ``i``'s newest position against the previous one (see the module)."""
         lv, s = self._live[i], self.links[i].state
+        self._boot_epoch(i)
         if s.position_seq == lv.checked_seq or s.position_m is None or s.time_boot_s is None:
             return
         lv.checked_seq = s.position_seq
@@ -462,6 +487,7 @@ class Service:
         if dt < -CLOCK_BACKSTEP_S:
             kinds.append("clock")
             reasons.append(f"boot time went back from {before[1]:.1f} s to {here[1]:.1f} s")
+            lv.boot_epoch_s = None  # said here: the new boot's epoch is taken without a word
         jump = float(np.hypot(*(here[2][:2] - before[2][:2])))
         allowed = (
             self.cfg.position_jump_margin_m
@@ -475,6 +501,28 @@ class Service:
             )
         if kinds:
             self._discontinuity(i, kinds, reasons, before, here)
+
+    def _boot_epoch(self, i: int) -> None:
+        """A reboot seen by SYSTEM_TIME's boot epoch, even when the new clock has run past the
+        old one (a restart quicker than the time flown before it)."""
+        lv, s = self._live[i], self.links[i].state
+        epoch = s.boot_epoch_s
+        if epoch is None:
+            return
+        before, lv.boot_epoch_s = lv.boot_epoch_s, epoch
+        if before is None or abs(epoch - before) <= BOOT_EPOCH_TOLERANCE_S:
+            return
+        if s.position_m is None or s.time_boot_s is None or lv.last_sample is None:
+            lv.boot_epoch_s = before  # judged once a position has come
+            return
+        here = (s.sysid, float(s.time_boot_s), np.array(s.position_m, dtype=float))
+        self._discontinuity(
+            i,
+            ["clock"],
+            [f"the autopilot rebooted (SYSTEM_TIME's boot epoch moved by {epoch - before:+.1f} s)"],
+            lv.last_sample,
+            here,
+        )
 
     def _discontinuity(
         self,
@@ -735,9 +783,14 @@ class Service:
         now = self._clock()
         if self._due_since is None:
             self._due_since = now
-        if not self.metrics.ready(due) and now - self._due_since < METRICS_GRACE_S:
+        ready = self.metrics.ready(due)
+        waited_out = (
+            now - self._due_since >= METRICS_GRACE_S
+            or t >= due + METRICS_GRACE_INTERVALS * self.interval_s
+        )
+        if not ready and not waited_out:
             return False
-        late = now - self._due_since >= METRICS_GRACE_S
+        late = not ready
         self._due_since = None
         self._decide(due, stale=late)
         self._next_decision_s = due + self.interval_s
@@ -755,7 +808,11 @@ class Service:
         fgw = positions[self.topology.fgw.name]
         obs, raw = self.builder.from_positions(positions, tput, self.shim.setpoint_m)
         t0 = time.perf_counter()
-        action, _ = self.policy.predict(obs, deterministic=True)
+        if self.closed_loop:
+            action = self.policy.decide(t_s, self.shim.setpoint_m, positions, tput)
+            self._controller_events()
+        else:
+            action, _ = self.policy.predict(obs, deterministic=True)
         inference_ms = (time.perf_counter() - t0) * 1e3
         self.inference_ms.append(inference_ms)
         action = int(np.asarray(action).reshape(-1)[0])
@@ -792,6 +849,16 @@ class Service:
         )
         if self.view is not None:
             self.view.decision(line, self.names)
+
+    def _controller_events(self) -> None:
+        """A closed-loop controller's new events (its plan, each judgement and dip) into the
+        record as ``controller`` lines, so a flight shows why the FGW went where it did."""
+        events = getattr(self.policy, "events", None)
+        if not isinstance(events, list):
+            return
+        for event in events[self._controller_seen :]:
+            self.record.write("controller", **event)
+        self._controller_seen = len(events)
 
     def _refused(self, setpoint: np.ndarray, reason: str) -> None:
         self.refusals += 1
