@@ -163,7 +163,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.suite is not None:
         return _evaluate_suite(args)
     if args.config is None:
-        raise SystemExit("fgw-service evaluate: give a scenario CONFIG or --suite DIR")
+        raise UsageError("give a scenario CONFIG or --suite DIR")
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
@@ -231,16 +231,26 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
     from fgw_service.policy.suite import evaluate_suite
 
     if args.config is not None:
-        raise SystemExit("fgw-service evaluate: give either a scenario CONFIG or --suite DIR")
+        raise UsageError("give either a scenario CONFIG or --suite DIR, not both")
     directory = heldout_suite() if args.suite == HELDOUT_SUITE else Path(args.suite)
     files = [path for path, _scenario in load_suite(directory)]
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     length = "steady" if args.length_s is None else args.length_s
     backend = make_backend(args.workers, args.ray)
 
+    from fgw_service.progress import Bar, Progress
+
+    bar = Progress() if args.quiet else Bar()
+
+    started: list[int] = []
+
     def progress(name: str, done: int, total: int) -> None:
-        if not args.quiet:
-            print(f"[{done}/{total}] {name}", file=sys.stderr)
+        if not started:
+            started.append(total)
+            bar.start(total, "jobs", label="suite")
+        bar.advance(note=name)
+        if done >= total:
+            bar.close()
 
     suite = evaluate_suite(
         files,

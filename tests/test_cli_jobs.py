@@ -115,3 +115,33 @@ def test_sweep_names_its_files_shows_progress_and_draws_against_position(
     assert len(drawn) == 2
     for x, xlabel in drawn:
         assert x[0] == 25.0 and x[-1] == 975.0 and "position" in xlabel and "time" not in xlabel
+
+
+def test_evaluate_needs_a_config_or_a_suite_said_in_one_line(tmp_path, capsys) -> None:
+    assert main(["evaluate", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "fgw-service evaluate: error: give a scenario CONFIG or --suite DIR\n"
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    assert main(["evaluate", cfg, "--suite", "heldout", "--out", str(tmp_path)]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_a_suite_evaluation_shows_a_progress_bar(tmp_path, monkeypatch, capsys) -> None:
+    from fgw_service.policy import suite as suite_module
+
+    files = []
+    for k in range(3):
+        files.append(tmp_path / "suite" / f"s{k}.yaml")
+        files[-1].parent.mkdir(exist_ok=True)
+        files[-1].write_text((CONFIGS / "asymmetric.yaml").read_text(encoding="utf-8"))
+
+    def fake(paths, out, seeds, progress=None, **_kw):
+        for k, path in enumerate(paths, start=1):
+            progress(path.stem, k, len(paths))
+        return {"summary": {}}
+
+    monkeypatch.setattr(suite_module, "evaluate_suite", fake)
+    args = ["evaluate", "--suite", str(tmp_path / "suite"), "--out", str(tmp_path / "out")]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "3/3" in err and "100%" in err and "s2" in err
