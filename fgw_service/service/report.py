@@ -184,13 +184,21 @@ def summarize(flight: dict[str, Any], oracle: dict[str, Any] | None = None) -> d
 
 def decision_segments(flight: dict[str, Any]) -> list[int]:
     """Each decision's segment: a new one begins after every ``discontinuity`` event (a
-    restarted autopilot, a position jump, another system id), so figures never draw a line
-    through one. In record order, which is the order things happened."""
+    restarted autopilot, a position jump, another system id) and after a gap of more than two
+    intervals without a decision (the daemon holding through a loss, a pilot flying), so that
+    figures never draw a line through either. In record order, the order things happened."""
+    interval = float(flight["start"].get("interval_s") or 1.0)
     seg, out = 0, []
+    last_t: float | None = None
     for line in flight.get("lines") or flight["decisions"]:
         if line.get("type") == "event" and line.get("event") == "discontinuity":
             seg += 1 if out else 0
+            last_t = None
         elif line.get("type") == "decision":
+            t = float(line["t_s"])
+            if last_t is not None and t - last_t > 2.0 * interval + 1e-9:
+                seg += 1
+            last_t = t
             out.append(seg)
     return out
 

@@ -281,3 +281,24 @@ def test_a_reboot_quicker_than_the_flight_is_seen_by_the_boot_epoch(tmp_path):
     (disc,) = _events(tmp_path, "discontinuity")
     assert disc["kinds"] == ["clock"]
     assert "rebooted" in disc["detail"] and "+39.5 s" in disc["detail"]
+
+
+def test_a_gap_without_decisions_breaks_the_lines_too(tmp_path):
+    """A hold through a loss (or a pilot's flight) leaves a gap: no line drawn across it."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    svc.record_start()
+    _drive(svc, [fgw, fap], clock, 5.0)
+    n = svc.decisions
+    fap.silent = True
+    _drive(svc, [fgw, fap], clock, 4.0)
+    fap.silent = False
+    _drive(svc, [fgw, fap], clock, 5.0)
+    svc._shutdown("test over")
+    svc.record.close()
+    flight = load_flight(tmp_path)
+    segments = report.decision_segments(flight)
+    assert segments[:n] == [0] * n and sorted(set(segments)) == [0, 1]
+    k = segments.index(1)
+    t = [d["t_s"] for d in flight["decisions"]]
+    assert t[k] - t[k - 1] > 2.0 and np.all(np.diff(t[:k]) <= 1.0 + 1e-9)
+    assert len(segments) - k >= 3
