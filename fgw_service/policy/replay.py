@@ -17,7 +17,9 @@ runs that end *locked*: the unit's last-20 s mean below :data:`LOCK_FRACTION` of
 link settles at there (the radio model's settled level at the unit's median distance over the
 last 20 s, one threshold for both simulators). The model is judged twice: its evaluated
 (closed-loop) run, one per seed, and its replay of the same flights with fresh link seeds
-(:func:`model_replay`), as many draws as ns-3's, the like-for-like comparison.
+(:func:`model_replay`), as many draws as ns-3's, the like-for-like comparison. ns-3's runs
+are RngRun 1..N on every flight, so a flight that repeats an earlier one's path exactly (the
+baselines fly one path whatever the seed) repeats its runs: its locks count once.
 """
 
 from __future__ import annotations
@@ -401,6 +403,7 @@ def compare(
     for method, flights in doc["flights"].items():
         runs = {r["seed"]: r for r in metrics["runs"][method]}
         model_min, ns3_min, model_lock, ns3_lock = [], [], [], []
+        seen_paths: set[str] = set()
         per_flight = []
         for flight, replays in zip(flights, ns3_runs[method], strict=True):
             run = runs[flight["seed"]]
@@ -416,11 +419,18 @@ def compare(
                     unit_last[i] = float(np.mean(run["throughput_mbps"][node][-last:]))
             model_lock.append(locked_units(doc, unit_last, dist, levels))
             flight_ns3 = []
+            # ns-3's runs are RngRun 1..N on every flight: a flight whose path repeats an earlier
+            # one (a baseline flies the same path whatever the seed) repeats its runs exactly,
+            # so its locks count once
+            path_key = json.dumps(flight["link_distances_m"])
+            repeat = path_key in seen_paths
+            seen_paths.add(path_key)
             for bins in replays.values():
                 tail = bins[-last:].mean(axis=0)
                 ns3_min.append(float(min(tail[i] for i in balanced)))
                 flight_ns3.append(ns3_min[-1])
-                ns3_lock.append(locked_units(doc, list(tail), dist, levels))
+                if not repeat:
+                    ns3_lock.append(locked_units(doc, list(tail), dist, levels))
             per_flight.append(
                 {"seed": flight["seed"], "model_mbps": model_min[-1], "ns3_mbps": flight_ns3}
             )
