@@ -61,9 +61,7 @@ def test_evaluate_shows_a_progress_bar_and_plain_words(tmp_path, monkeypatch, ca
     assert "2/2" in captured.err and "episodes" in captured.err  # tqdm's count
     assert "100%" in captured.err and "<00:00" in captured.err  # its share and time left
     assert "after never" not in captured.out
-    assert "never reached 90 % of oracle" in captured.out or "reached 90 % of oracle after" in (
-        captured.out
-    )
+    assert "90 % of oracle never reached" in captured.out or "reached after" in captured.out
     assert main([*args, "--out", str(out), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
 
