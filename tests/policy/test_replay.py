@@ -173,8 +173,10 @@ def test_compare_judges_both_simulators_alike(tmp_path) -> None:
     assert m["ns3_mbps"] == pytest.approx((11.3 * 4 + 17.0 * 2) / 6)
     assert rep["ns3_oracle_mbps"] == pytest.approx(17.0)
     bh = m["lock"]["backhaul->fgw"]
-    assert (bh["model_locked"], bh["model_runs"], bh["ns3_locked"], bh["ns3_runs"]) == (1, 2, 4, 6)
-    assert bh["fisher_p"] == pytest.approx(fisher_exact(1, 1, 4, 2))
+    # both flights fly one path, so ns-3's (RngRun 1..3) runs of the second repeat the first's:
+    # their locks count once
+    assert (bh["model_locked"], bh["model_runs"], bh["ns3_locked"], bh["ns3_runs"]) == (1, 2, 2, 3)
+    assert bh["fisher_p"] == pytest.approx(fisher_exact(1, 1, 2, 1))
     assert m["lock"]["fgw->fap"]["model_locked"] == m["lock"]["fgw->fap"]["ns3_locked"] == 0
     assert [u for u, _ in units(_doc("relayed"))] == ["backhaul->fgw", "flow to fap"]
     assert select_flights(doc, None, [1])["flights"]["m"][0]["seed"] == 1
