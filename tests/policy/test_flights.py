@@ -16,7 +16,9 @@ from tests.policy.conftest import scenario
 
 def test_evaluate_records_what_every_link_saw(tmp_path) -> None:
     s = scenario("asymmetric", length_s=25)
-    metrics = evaluate(s, tmp_path, model=None, episodes=2, seed=3, flown_oracle=False)
+    metrics = evaluate(
+        s, tmp_path, episodes=2, seed=3, flown_oracle=False, methods=["equal_snr"], figures=False
+    )
     doc = read_flights(tmp_path)
     assert doc["format"] == FORMAT and doc["traffic"] == "per_link"
     assert [n["name"] for n in doc["nodes"]] == ["backhaul", "fgw", "fap"]
