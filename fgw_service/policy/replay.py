@@ -579,8 +579,22 @@ def replay(
         wall = _run_harness(exe, flags, flight, path, runs, bin_s)
         say(f"{label}: {'already replayed' if wall == 0 else f'{wall:.0f} s'}")
 
+    # the same flight file gives the same runs (RngRun 1..N, ns-3 is deterministic): a flight
+    # that repeats an earlier one's path exactly (a baseline's, whatever the seed) is run once
+    first: dict[str, Path] = {}
+    unique, copies = [], []
+    for task in tasks:
+        if task[1] in first:
+            copies.append((first[task[1]], task))
+        else:
+            first[task[1]] = task[2]
+            unique.append(task)
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        list(pool.map(one, tasks))
+        list(pool.map(one, unique))
+    for src, (label, _, path) in copies:
+        if not path.exists():
+            atomic_write_text(path, src.read_text(encoding="utf-8"))
+        say(f"{label}: the same flight as {src.name}, its runs")
     wall = time.monotonic() - t0
     ns3_runs = {
         m: [read_replay_csv(out / f"{m}_seed{f['seed']}_runs{runs}.csv") for f in fl]

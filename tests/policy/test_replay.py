@@ -225,3 +225,58 @@ def test_the_harness_replays_a_static_flight(tmp_path) -> None:
     bins = read_replay_csv(out)[1]
     assert bins.shape == (8, 2)
     np.testing.assert_allclose(bins[3:].mean(axis=0), [17.0, 17.0], atol=0.3)
+
+
+_FAKE_HARNESS = """#!{python}
+# A stand-in for ns3-reference --mode=replay: constant bins, one line per call in a log.
+import sys
+args = dict(a[2:].split("=", 1) for a in sys.argv[1:] if "=" in a)
+with open(args["replay"]) as fh:
+    lines = [ln.split() for ln in fh if ln.strip() and not ln.startswith("#")]
+keys = dict((ln[0], ln[1]) for ln in lines if ln[0] in ("dt", "links", "samples"))
+seconds = float(keys["dt"]) * int(keys["samples"])
+links = int(keys["links"])
+with open("{log}", "a") as log:
+    log.write(args["replay"] + "\\n")
+rows = ["# fake", "run,t_start_s," + ",".join(f"link{{i}}_mbps" for i in range(links))]
+for run in range(1, int(args["runs"]) + 1):
+    for b in range(int(seconds)):
+        rows.append(f"{{run}},{{b}}.00," + ",".join(["17.0"] * links))
+with open(args["out"], "w") as fh:
+    fh.write("\\n".join(rows) + "\\n")
+"""
+
+
+def test_replay_resumes_and_runs_a_repeated_flight_once(tmp_path) -> None:
+    """The command over an evaluation, with a stand-in harness: every distinct flight and the
+    fresh oracle run once, a baseline's repeated path is not run again, nor is anything on a
+    second call; the report says what the files say."""
+    import json
+    import sys
+
+    from fgw_service.policy.evaluate import evaluate
+    from fgw_service.policy.replay import replay
+    from tests.policy.conftest import scenario
+
+    s = scenario("asymmetric", length_s=25)
+    evaluate(
+        s, tmp_path, episodes=2, seed=0, flown_oracle=False, methods=["equal_snr"], figures=False
+    )
+    log = tmp_path / "calls.log"
+    fake = tmp_path / "fake-ns3"
+    fake.write_text(_FAKE_HARNESS.format(python=sys.executable, log=log))
+    fake.chmod(0o755)
+    rep = replay(tmp_path, runs=2, binary=fake, model_runs=2)
+    calls = log.read_text().splitlines()
+    flights = json.loads((tmp_path / "metrics.json").read_text())["runs"]["equal_snr"]
+    # the baseline flies one path whatever the seed (no wind): ns-3 runs it once, then the oracle
+    assert flights[0]["fgw_path_m"] == flights[1]["fgw_path_m"]
+    assert len(calls) == 2
+    assert (tmp_path / "ns3" / "equal_snr_seed1_runs2.csv").exists()
+    e = rep["methods"]["equal_snr"]
+    assert e["ns3_mbps"] == pytest.approx(17.0) and rep["ns3_oracle_mbps"] == pytest.approx(17.0)
+    assert e["lock"]["backhaul->fgw"]["ns3_runs"] == 2  # the repeated flight's runs count once
+    assert e["lock"]["backhaul->fgw"]["model_replay_runs"] == 4
+    assert (tmp_path / "ns3" / "report.md").read_text().startswith("scenario asymmetric")
+    replay(tmp_path, runs=2, binary=fake, model_runs=2)
+    assert len(log.read_text().splitlines()) == len(calls)  # resumed: nothing run again
