@@ -26,6 +26,7 @@ from fgw_service.cliargs import (
     positive_int,
 )
 from fgw_service.config import ConfigError, Scenario, load_scenario
+from fgw_service.jobs import JobsFailed
 
 PROG = "fgw-service"
 
@@ -84,6 +85,11 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
 def _cmd_train(args: argparse.Namespace) -> int:
     from fgw_service.policy.train import latest_checkpoint, train
 
+    if args.seeds is not None:
+        return _train_seeds(args)
+    if args.workers != 1 or args.ray:
+        raise UsageError(f"{'--ray' if args.ray else '--workers'}: trains seeds in parallel; "
+                         "give --seeds LIST")
     scenario = load_scenario(args.config)
     if args.resume:
         latest = latest_checkpoint(args.out)
@@ -95,7 +101,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
             )
         else:
             print(f"{PROG} train: resuming from {latest[1]} (step {latest[0]})", file=sys.stderr)
-    command = ["fgw-service", *sys.argv[1:]] if args.command_line is None else args.command_line
+    command = [PROG, *args.argv] if args.command_line is None else args.command_line
     summary = train(
         scenario,
         args.out,
@@ -113,17 +119,105 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_seeds(args: argparse.Namespace) -> int:
+    from fgw_service.policy.seeds import train_seeds
+
+    if args.seed is not None:
+        raise UsageError("--seed: give either --seed N or --seeds LIST, not both")
+    scenario = load_scenario(args.config)
+    command = [PROG, *args.argv] if args.command_line is None else args.command_line
+    out = Path(args.out)
+
+    def seed_command(seed: int) -> list[str]:
+        line = ["fgw-service", "train", args.config, "--seed", str(seed),
+                "--out", str(out / "seeds" / str(seed))]
+        for flag, value in (("--timesteps", args.timesteps), ("--n-envs", args.n_envs)):
+            if value is not None:
+                line += [flag, str(value)]
+        return line
+
+    table = train_seeds(
+        scenario,
+        out,
+        args.seeds,
+        timesteps=args.timesteps,
+        n_envs=args.n_envs,
+        resume=args.resume,
+        backend=_backend(args),
+        progress=_job_bar(args, "seeds", "train"),
+        command=command,
+        seed_command=seed_command,
+    )
+    for row in table["seeds"]:
+        mark = "  <- selected" if row["seed"] == table["selected_seed"] else ""
+        print(f"seed {row['seed']}: validation {row['mean_last20s_min_mbps']:.2f} Mbit/s{mark}")
+    for seed, why in table["failed"].items():
+        print(f"seed {seed}: failed: {why}")
+    print(f"wrote {out / 'model.zip'} (seed {table['selected_seed']}), {out / 'seeds.json'}, "
+          f"{out / 'seeds.md'} and {out / 'seeds'}/*/")
+    return 1 if table["failed"] else 0
+
+
+def _add_backend_flags(p: argparse.ArgumentParser, what: str) -> None:
+    """``--workers N`` and ``--ray [ADDRESS]``: where ``what``'s jobs run (fgw_service.jobs)."""
+    p.add_argument("--workers", type=positive_int, default=1,
+                   help=f"{what}: local worker processes")
+    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
+                   help=f"{what}: run on Ray (a local Ray, or the cluster at ADDRESS; "
+                   "pip install 'fgw-service[ray]')")
+
+
+def _backend(args: argparse.Namespace):
+    """The jobs backend ``--workers``/``--ray`` ask for; a missing Ray names the flag."""
+    from fgw_service.jobs import make_backend
+
+    if args.ray and args.workers != 1:
+        raise UsageError("--workers: give either --workers N or --ray, not both")
+    try:
+        return make_backend(args.workers, args.ray)
+    except ValueError as exc:
+        raise UsageError(f"--ray: {exc}") from None
+
+
+def _job_bar(args: argparse.Namespace, unit: str, label: str) -> Callable[[str, int, int], None]:
+    """A progress callback for a run of jobs, shown as a bar (nothing with ``--quiet``)."""
+    from fgw_service.progress import Bar, Progress
+
+    bar = Progress() if args.quiet else Bar()
+    started: list[int] = []
+
+    def progress(name: str, done: int, total: int) -> None:
+        if not started:
+            started.append(total)
+            bar.start(total, unit, label=label)
+        bar.advance(note=name)
+        if done >= total:
+            bar.close()
+
+    return progress
+
+
 def _add_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "train",
         help="train a DQN positioning policy on a scenario",
         description="Train a stable-baselines3 DQN on the scenario's env. DIR receives model.zip, "
-        "config.yaml, command.txt, summary.json, checkpoints/ and TensorBoard logs in tb/.",
+        "config.yaml, command.txt, summary.json, checkpoints/ and TensorBoard logs in tb/. With "
+        "--seeds, each seed trains as its own job into DIR/seeds/<seed>/ (--workers N processes "
+        "or --ray) and DIR gets the best-validating seed's model.zip, seeds.json and seeds.md.",
     )
     p.add_argument("config", help="scenario YAML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--timesteps", type=positive_int, help="total env steps (config's default)")
     p.add_argument("--seed", type=non_negative_int, help="training seed (config's default)")
+    p.add_argument(
+        "--seeds",
+        type=_seed_list,
+        metavar="LIST",
+        help="train each of these seeds (0-7 or 0,3,7) as its own job and keep the one that "
+        "validates best: DIR/seeds/<seed>/, seeds.json, seeds.md (docs/distributed.md)",
+    )
+    _add_backend_flags(p, "--seeds")
     p.add_argument("--n-envs", type=positive_int, help="parallel envs (config's default)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's newest checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -164,6 +258,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         return _evaluate_suite(args)
     if args.config is None:
         raise UsageError("give a scenario CONFIG or --suite DIR")
+    if args.workers != 1 or args.ray:
+        raise UsageError(f"{'--ray' if args.ray else '--workers'}: spreads a suite's scenarios; "
+                         "give --suite DIR")
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
@@ -226,7 +323,6 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _evaluate_suite(args: argparse.Namespace) -> int:
-    from fgw_service.jobs import make_backend
     from fgw_service.policy.scenarios import HELDOUT_SUITE, heldout_suite, load_suite
     from fgw_service.policy.suite import evaluate_suite
 
@@ -236,21 +332,8 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
     files = [path for path, _scenario in load_suite(directory)]
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     length = "steady" if args.length_s is None else args.length_s
-    backend = make_backend(args.workers, args.ray)
-
-    from fgw_service.progress import Bar, Progress
-
-    bar = Progress() if args.quiet else Bar()
-
-    started: list[int] = []
-
-    def progress(name: str, done: int, total: int) -> None:
-        if not started:
-            started.append(total)
-            bar.start(total, "jobs", label="suite")
-        bar.advance(note=name)
-        if done >= total:
-            bar.close()
+    backend = _backend(args)
+    progress = _job_bar(args, "jobs", "suite")
 
     suite = evaluate_suite(
         files,
@@ -319,10 +402,7 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
         "included; adds a screen and a few env episodes per evaluation seed; never in --suite)",
     )
-    p.add_argument("--workers", type=positive_int, default=1,
-                   help="--suite: local worker processes")
-    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
-                   help="--suite: run on Ray (a local Ray, or the cluster at ADDRESS)")
+    _add_backend_flags(p, "--suite")
     p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.set_defaults(func=_cmd_evaluate)
 
@@ -333,7 +413,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.config)
     progress = Progress() if args.quiet else Bar()
-    result = run_sweep(scenario, args.out, seed=args.seed, progress=progress)
+    result = run_sweep(
+        scenario, args.out, seed=args.seed, progress=progress, backend=_backend(args)
+    )
     print(f"swept {len(result['rows'])} positions; wrote:")
     for path in result["files"]:
         print(f"  {path}")
@@ -350,6 +432,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("config", help="scenario YAML file with a 'sweep' block")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--seed", type=non_negative_int, default=0, help="radio seed")
+    _add_backend_flags(p, "one job per link")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
@@ -383,14 +466,19 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _seed_list(text: str) -> list[int]:
+    """An argparse type: seeds as ``0-5`` or ``0,3,7`` (distinct, >= 0)."""
+    message = f"expected distinct seeds >= 0 like 0-5 or 0,3,7, got {text!r}"
     try:
         if "-" in text:
             lo, hi = (int(v) for v in text.split("-"))
-            return list(range(lo, hi + 1))
-        return [int(v) for v in text.split(",")]
+            seeds = list(range(lo, hi + 1))
+        else:
+            seeds = [int(v) for v in text.split(",")]
     except ValueError:
-        message = f"expected seeds like 0-5 or 0,3,7, got {text!r}"
         raise argparse.ArgumentTypeError(message) from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(message)
+    return seeds
 
 
 def _add_replay(sub: argparse._SubParsersAction) -> None:
@@ -499,7 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``fgw-service``; returns the exit status."""
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.argv = argv  # the command line as given, for the outputs that record it
     func = getattr(args, "func", None)
     if func is None:
         parser.print_help()
@@ -514,6 +604,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"{PROG} {args.command}: error: {message}", file=sys.stderr)
         return EXIT_USAGE
+    except JobsFailed as exc:  # work that ran and failed: not a usage error
+        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"{PROG} {args.command}: interrupted", file=sys.stderr)
         return 130

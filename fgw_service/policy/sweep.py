@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +23,13 @@ import numpy as np
 
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
+from fgw_service.jobs import Backend, Job, require_all, run_jobs
 from fgw_service.progress import Progress, as_progress
 from fgw_service.report import node_colors, plot_series
 from fgw_service.topology import Topology
 from fgw_service.world import SAMPLE_INTERVAL_S, make_link
 
-__all__ = ["run_sweep"]
+__all__ = ["run_sweep", "sweep_links"]
 
 
 def run_sweep(
@@ -36,9 +37,14 @@ def run_sweep(
     out_dir: str | Path,
     seed: int = 0,
     progress: Progress | Callable[[str], None] | None = None,
+    backend: Backend | None = None,
 ) -> dict[str, Any]:
     """Run the sweep; write ``sweep.csv``, ``sweep.json`` and the two figures into ``out_dir``
-    (their paths in the result's ``files``). ``progress`` hears each position swept."""
+    (their paths in the result's ``files``). ``progress`` hears each position swept.
+
+    The links do not share a channel, so each one's sweep is independent of the others': on a
+    ``backend`` other than inline (:mod:`fgw_service.jobs`) each link is one job, with the same
+    figures (each link's seed is drawn up front, in order); ``progress`` then hears each link."""
     sw = scenario.sweep
     if sw is None:
         raise ValueError(f"scenario {scenario.name!r} has no 'sweep' block to run")
@@ -46,30 +52,29 @@ def run_sweep(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     say = as_progress(progress)
-    rng = np.random.default_rng(seed)
     topo = Topology.from_scenario(s)
-    links = [make_link(topo, i, int(rng.integers(2**31))) for i in range(len(topo.links))]
-    where = {n.name: np.asarray(s.position3_m(n), dtype=float) for n in topo.fgw_peers}
-    z = s.venue.altitude_m
-    start = np.array([sw.start_m[0], sw.start_m[1], z], dtype=float)
-    step = np.array([sw.step_m[0], sw.step_m[1], 0.0], dtype=float)
-    n_samples = max(1, int(round(sw.dwell_s / SAMPLE_INTERVAL_S)))
-    receivers = topo.receivers
+    positions = _positions(s)
+    indices = list(range(len(topo.links)))
+    if backend is None or backend.name == "inline":
+        say.start(sw.steps, "positions", label="sweep")
+        columns = sweep_links(s, seed, indices, say)
+        say.close()
+    else:
+        say.start(len(indices), "links", label="sweep")
+        jobs = [Job(f"link {topo.links[i].source}->{topo.links[i].sink}", sweep_links,
+                    (s, seed, [i])) for i in indices]
+        names = [j.name for j in jobs]
+        results = require_all(
+            run_jobs(jobs, backend, lambda name, _d, _t: say.advance(note=name))
+        )
+        say.close()
+        columns = [results[name][0] for name in names]
     rows = []
-    say.start(sw.steps, "positions", label="sweep")
-    for k in range(sw.steps):
-        fgw = where[topo.fgw.name] = start + k * step
+    for k, fgw in enumerate(positions):
         row: dict[str, Any] = {"t_s": round((k + 1) * sw.dwell_s, 6), "x_m": fgw[0], "y_m": fgw[1]}
-        for link, d, rx in zip(links, topo.distances_m(where), receivers, strict=True):
-            d = float(d)
-            rep = link.advance(np.full(n_samples, d), SAMPLE_INTERVAL_S)
-            row[f"{rx}_distance_m"] = round(d, 3)
-            row[f"{rx}_throughput_mbps"] = round(rep.throughput_mbps, 4)
-            row[f"{rx}_snr_db"] = round(rep.mean_snr_db, 3)
-            row[f"{rx}_mcs"] = rep.dominant_mcs
+        for column in columns:
+            row.update(column[k])
         rows.append(row)
-        say.advance(note=f"FGW at ({fgw[0]:g}, {fgw[1]:g}) m")
-    say.close()
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
     writer.writeheader()
@@ -79,6 +84,50 @@ def run_sweep(
     result = {"scenario": s.name, "seed": seed, "rows": rows}
     files.insert(1, atomic_write_text(out / "sweep.json", json.dumps(result, indent=1) + "\n"))
     return {**result, "files": files}
+
+
+def _positions(s: Scenario) -> list[np.ndarray]:
+    """The FGW's position (venue frame, m) at each step of the sweep."""
+    sw = s.sweep
+    assert sw is not None
+    start = np.array([sw.start_m[0], sw.start_m[1], s.venue.altitude_m], dtype=float)
+    step = np.array([sw.step_m[0], sw.step_m[1], 0.0], dtype=float)
+    return [start + k * step for k in range(sw.steps)]
+
+
+def sweep_links(
+    scenario: Scenario, seed: int, indices: Sequence[int], say: Progress | None = None
+) -> list[list[dict[str, Any]]]:
+    """Sweep links ``indices`` of ``scenario``: per link, per position, its receiver's distance,
+    throughput, SNR and dominant MCS. Every link's seed is drawn from ``seed`` in order, so a
+    link's figures are the same swept alone or with the others (a job of :func:`run_sweep`)."""
+    s = scenario
+    sw = s.sweep
+    assert sw is not None
+    rng = np.random.default_rng(seed)
+    topo = Topology.from_scenario(s)
+    seeds = [int(rng.integers(2**31)) for _ in topo.links]
+    links = {i: make_link(topo, i, seeds[i]) for i in indices}
+    where = {n.name: np.asarray(s.position3_m(n), dtype=float) for n in topo.fgw_peers}
+    n_samples = max(1, int(round(sw.dwell_s / SAMPLE_INTERVAL_S)))
+    receivers = topo.receivers
+    columns: list[list[dict[str, Any]]] = [[] for _ in indices]
+    for fgw in _positions(s):
+        where[topo.fgw.name] = fgw
+        distances = topo.distances_m(where)
+        for column, i in zip(columns, indices, strict=True):
+            d = float(distances[i])
+            rep = links[i].advance(np.full(n_samples, d), SAMPLE_INTERVAL_S)
+            rx = receivers[i]
+            column.append({
+                f"{rx}_distance_m": round(d, 3),
+                f"{rx}_throughput_mbps": round(rep.throughput_mbps, 4),
+                f"{rx}_snr_db": round(rep.mean_snr_db, 3),
+                f"{rx}_mcs": rep.dominant_mcs,
+            })
+        if say is not None:
+            say.advance(note=f"FGW at ({fgw[0]:g}, {fgw[1]:g}) m")
+    return columns
 
 
 def _figures(s: Scenario, topo: Topology, rows: list[dict[str, Any]], out: Path) -> list[Path]:
