@@ -47,15 +47,18 @@ def test_a_map_explains_its_markers_and_keeps_roles_colours_for_nodes(monkeypatc
     plot_trajectories(
         tmp_path / "t.png", 1000, 1000,
         {"policy": np.array([[500, 500], [400, 400.0]]),
-         "equal_snr": np.array([[500, 500], [450, 300.0]]), "fap": still},
+         "equal_snr": np.array([[500, 500], [450, 300.0]]), "midpoint": still * 0.5,
+         "fap": still},
         [NodeMark("backhaul", (0, 0), "backhaul"), NodeMark("fap", (1000, 1000), "fap"),
          NodeMark("oracle", (300, 400), "oracle"),
          NodeMark("flown oracle", (350, 420), "flown_oracle")],
+        styles={"fap": {"hide_still": True}},
     )
     ax = kept[0].axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "start" in labels and "end" in labels  # the dots are explained
-    assert "fap" not in labels  # a FAP that never moves is its mark, not a legend entry
+    assert not [x for x in labels if x.startswith("fap")]  # a hovering FAP: its mark alone
+    assert "midpoint: stays at its start" in labels  # a method that never moves: one dot
     assert "oracle cell" in labels and "flown oracle cell" in labels
     roles = {hexed(c) for c in ROLE_COLORS.values()}
     tracks = {hexed(line.get_color()) for line in ax.lines if line.get_label() in (

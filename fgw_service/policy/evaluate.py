@@ -367,6 +367,7 @@ _METHOD_LABELS = {
     "equal_snr": "equal SNR (paper's baseline)",
     "midpoint": "midpoint (paper's baseline)",
     "centroid": "centroid (paper's baseline)",
+    "relock": "relock (closed-loop controller)",
 }
 
 

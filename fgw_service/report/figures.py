@@ -104,9 +104,10 @@ def plot_trajectories(
     """Draw each track (an ``(n, 2)`` or ``(n, 3)`` array of venue metres; NaN rows break the
     line) over the venue, with a hollow dot where it starts and a filled one where it ends
     (both explained in the legend). ``styles`` gives a track its matplotlib line style (colour,
-    ``ls``; ``"ends": False`` leaves out its start and end dots); tracks without one get
-    colours that are no role's. A track that never moves is left out: its node's mark shows
-    where it is. Node marks are labelled on the map, the oracles' cells in the legend."""
+    ``ls``; ``"ends": False`` leaves out its start and end dots; ``"hide_still": True`` leaves
+    the track out when it never moves, where its node's mark says it all); tracks without one
+    get colours that are no role's. A track that never moves is one dot (in the legend). Node
+    marks are labelled on the map, the oracles' cells in the legend."""
     styles = styles or {}
     fig, ax = plt.subplots(figsize=(6.4, 6.0))
     ax.add_patch(plt.Rectangle((0, 0), width_m, height_m, fill=False, ls="--", color="0.6"))
@@ -118,12 +119,18 @@ def plot_trajectories(
             continue
         xy = xy[:, :2]
         ok = xy[np.isfinite(xy).all(axis=1)]
-        if ok.shape[0] == 0 or np.ptp(ok, axis=0).max() < _STILL_M:
-            continue
         style = dict(styles.get(label, {}))
         show_ends = style.pop("ends", True)
+        hide_still = style.pop("hide_still", False)
         if "color" not in style:
             style["color"] = next(free)
+        if ok.shape[0] == 0:
+            continue
+        if np.ptp(ok, axis=0).max() < _STILL_M:  # never moved
+            if not hide_still:  # (a hovering FAP: its node mark says where it is)
+                ax.plot(*ok[-1], "o", ms=12, color=style["color"], alpha=0.8, zorder=2,
+                        label=f"{label}: stays at its start")
+            continue
         style.setdefault("lw", 1.5)
         (line,) = ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
         if show_ends:

@@ -266,7 +266,9 @@ def draw_figures(
     }
     setpoints = f"{names[0]} setpoints"
     tracks[setpoints] = broken([d["setpoint_m"][:2] for d in decisions], segments)
-    styles: dict[str, dict[str, Any]] = {n: {"color": colors[n]} for n in names}
+    styles: dict[str, dict[str, Any]] = {
+        n: {"color": colors[n], "hide_still": n != names[0]} for n in names
+    }
     styles[setpoints] = {"color": colors[names[0]], "ls": ":", "lw": 1.0, "alpha": 0.7,
                          "ends": False}
     marks = []
