@@ -72,6 +72,8 @@ METRICS_GRACE_S = 0.3
 METRICS_GRACE_INTERVALS = 0.5
 #: Commands of the start-up sequence are repeated this often (wall s) until they take effect.
 COMMAND_RETRY_S = 1.0
+#: Stream requests repeated at most this often on one connection while some are unacknowledged.
+STREAM_RETRIES = 3
 #: The FGW counts as airborne at this fraction of the take-off altitude.
 AIRBORNE_FRACTION = 0.9
 #: Giving up: how long (wall s) to wait for the FGW's heartbeat to confirm the safe mode, and
@@ -137,9 +139,11 @@ class _Liveness:
         self.backoff_s = 0.0
         self.seen_seq = 0
         self.checked_seq = 0  # the last position judged for continuity (this connection)
+        self.stream_retries = 0  # stream requests repeated on this connection
         # the last position judged (sysid, vehicle clock s, venue ENU), across reconnections
         self.last_sample: tuple[int | None, float, np.ndarray] | None = None
         self.boot_epoch_s: float | None = None  # the boot epoch last seen, across reconnections
+        self.epoch_reason: str | None = None  # a reboot the epoch told, said with the next position
 
 
 class Service:
@@ -399,13 +403,19 @@ class Service:
             if now - lv.home_requested_at > COMMAND_RETRY_S:
                 link.request_home()
                 lv.home_requested_at = now
-        if (
-            lv.streams_requested_at is not None
-            and s.position_seq == 0
-            and now - lv.streams_requested_at > 2 * COMMAND_RETRY_S
+        if lv.streams_requested_at is not None and now - lv.streams_requested_at > (
+            2 * COMMAND_RETRY_S
         ):
-            link.request_streams(cfg.position_rate_hz)  # the first request may have been lost
-            lv.streams_requested_at = now
+            # the first request may have been lost (no position at all), or some of it (a
+            # stream request never acknowledged: that stream may never come)
+            unconfirmed = getattr(link, "streams_unconfirmed", None)
+            partly = (
+                unconfirmed is not None and unconfirmed() and lv.stream_retries < STREAM_RETRIES
+            )
+            if s.position_seq == 0 or partly:
+                link.request_streams(cfg.position_rate_hz)
+                lv.streams_requested_at = now
+                lv.stream_retries += 1
         hb_ok = (
             s.last_heartbeat_wall_s is not None
             and now - s.last_heartbeat_wall_s <= cfg.heartbeat_timeout_s
@@ -466,18 +476,22 @@ class Service:
         self._open(link)
         self._live[i].seen_seq = 0
         self._live[i].checked_seq = 0
+        self._live[i].stream_retries = 0
 
     # --- discontinuities -----------------------------------------------------------------------
     def _continuity(self, i: int) -> None:
         """Judge vehicle ``i``'s newest position against the previous one (see the module)."""
         lv, s = self._live[i], self.links[i].state
-        self._boot_epoch(i)
+        rebooted = self._boot_epoch(i)
+        if rebooted is not None:
+            lv.epoch_reason = rebooted
         if s.position_seq == lv.checked_seq or s.position_m is None or s.time_boot_s is None:
             return
         lv.checked_seq = s.position_seq
         here = (s.sysid, float(s.time_boot_s), np.array(s.position_m, dtype=float))
         before, lv.last_sample = lv.last_sample, here
         if before is None:
+            lv.epoch_reason = None
             return
         reasons, kinds = [], []
         if before[0] is not None and here[0] is not None and here[0] != before[0]:
@@ -488,6 +502,10 @@ class Service:
             kinds.append("clock")
             reasons.append(f"boot time went back from {before[1]:.1f} s to {here[1]:.1f} s")
             lv.boot_epoch_s = None  # said here: the new boot's epoch is taken without a word
+        elif lv.epoch_reason is not None:
+            kinds.append("clock")
+            reasons.append(lv.epoch_reason)
+        lv.epoch_reason = None
         jump = float(np.hypot(*(here[2][:2] - before[2][:2])))
         allowed = (
             self.cfg.position_jump_margin_m
@@ -502,27 +520,17 @@ class Service:
         if kinds:
             self._discontinuity(i, kinds, reasons, before, here)
 
-    def _boot_epoch(self, i: int) -> None:
-        """A reboot seen by SYSTEM_TIME's boot epoch, even when the new clock has run past the
-        old one (a restart quicker than the time flown before it)."""
+    def _boot_epoch(self, i: int) -> str | None:
+        """A reboot told by SYSTEM_TIME's boot epoch (even when the new clock has run past the
+        old one: a restart quicker than the time flown before it), as a reason, or None."""
         lv, s = self._live[i], self.links[i].state
         epoch = s.boot_epoch_s
         if epoch is None:
-            return
+            return None
         before, lv.boot_epoch_s = lv.boot_epoch_s, epoch
         if before is None or abs(epoch - before) <= BOOT_EPOCH_TOLERANCE_S:
-            return
-        if s.position_m is None or s.time_boot_s is None or lv.last_sample is None:
-            lv.boot_epoch_s = before  # judged once a position has come
-            return
-        here = (s.sysid, float(s.time_boot_s), np.array(s.position_m, dtype=float))
-        self._discontinuity(
-            i,
-            ["clock"],
-            [f"the autopilot rebooted (SYSTEM_TIME's boot epoch moved by {epoch - before:+.1f} s)"],
-            lv.last_sample,
-            here,
-        )
+            return None
+        return f"the autopilot rebooted (SYSTEM_TIME's boot epoch moved by {epoch - before:+.1f} s)"
 
     def _discontinuity(
         self,

@@ -418,6 +418,7 @@ class VehicleLink:
         """Ask for what the daemon needs: local position (and the clock in it) at
         ``position_rate_hz``; the global position (a second way to place the local frame),
         landed state and SYSTEM_TIME at 1 Hz; HOME_POSITION once."""
+        self._awaiting_ack[_CMD_SET_MESSAGE_INTERVAL] = 0  # earlier requests: answered or lost
         for msg_id, rate in (
             (_MSG_LOCAL_POSITION_NED, position_rate_hz),
             (_MSG_GLOBAL_POSITION_INT, 1.0),
@@ -426,6 +427,10 @@ class VehicleLink:
         ):
             self.command_long(_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / rate)
         self.command_long(_CMD_REQUEST_MESSAGE, _MSG_HOME_POSITION)
+
+    def streams_unconfirmed(self) -> bool:
+        """Whether a stream request of the last :meth:`request_streams` is unacknowledged."""
+        return self._awaiting_ack.get(_CMD_SET_MESSAGE_INTERVAL, 0) > 0
 
     def request_home(self) -> None:
         """Ask for HOME_POSITION once (MAV_CMD_REQUEST_MESSAGE)."""

@@ -164,8 +164,8 @@ def test_sitl_killed_and_restarted(tmp_path, sitl_factory, oracle_asymmetric):
     after = daemon.decisions()[-1]
     assert after["sent"]
     # the restarted autopilots' clocks began again at 0: a discontinuity each, recorded
-    restarted = {e["vehicle"] for e in daemon.events("discontinuity") if "clock" in e["kinds"]}
-    assert restarted == {"fgw", "fap"}
+    restarted = [e["vehicle"] for e in daemon.events("discontinuity") if "clock" in e["kinds"]]
+    assert sorted(restarted) == ["fap", "fgw"]  # once each, whichever sign told it first
 
 
 def test_silent_fap_holds_then_resumes(tmp_path, sitl_factory, oracle_asymmetric):

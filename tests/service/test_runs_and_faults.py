@@ -302,3 +302,14 @@ def test_a_gap_without_decisions_breaks_the_lines_too(tmp_path):
     t = [d["t_s"] for d in flight["decisions"]]
     assert t[k] - t[k - 1] > 2.0 and np.all(np.diff(t[:k]) <= 1.0 + 1e-9)
     assert len(segments) - k >= 3
+
+
+def test_stream_requests_left_unacknowledged_are_repeated_a_few_times(tmp_path):
+    """A lost SET_MESSAGE_INTERVAL (or its ack) may leave a stream off for good: the request is
+    repeated, every two seconds, at most three times a connection."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    fgw.streams_unconfirmed = lambda: True
+    fap.streams_unconfirmed = lambda: False
+    _drive(svc, [fgw, fap], clock, 12.0)
+    assert fgw.commands.count("streams") == 1 + 3
+    assert fap.commands.count("streams") == 1

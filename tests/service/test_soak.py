@@ -98,6 +98,6 @@ def test_an_hour_through_a_faulty_network_with_a_restart_and_a_pilot(tmp_path):
         assert x["detect_s"] is not None and x["detect_s"] <= 3.0, x
         assert x["recover_s"] is not None and x["recover_s"] <= 5.0, x
     assert f["events"].get("pilot_takeover") == 1  # late heartbeats never flap it
-    assert f["discontinuities"] >= 3  # every vehicle came back from the restart at t = 0
-    assert f["commands_acked"] >= 0.7 * f["commands_sent"]
+    assert f["discontinuities"] == 3  # each vehicle, once, back from the restart at t = 0
+    assert f["commands_acked"] >= 0.5 * f["commands_sent"]  # each way lossy, acks in bursts
     assert f["setpoints_reached_fgw"] >= 0.8 * f["setpoints_sent"]
