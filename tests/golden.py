@@ -10,10 +10,17 @@ A change that is *meant* to alter behaviour (a radio or flight fix) re-records t
 commit, with the reason in the commit message::
 
     .venv/bin/python -m tests.golden            # rewrites tests/data/golden/*.json.gz
+
+Before re-recording, ``--compare`` flies them again and prints, for every scenario and method,
+how far the new flights are from the recorded ones (positions, setpoints, link and FAP
+throughputs, rewards, and the mean FAP throughput of each), writing nothing::
+
+    .venv/bin/python -m tests.golden --compare
 """
 
 from __future__ import annotations
 
+import argparse
 import gzip
 import json
 from pathlib import Path
@@ -80,7 +87,70 @@ def load(name: str) -> dict[str, Any]:
         return json.load(fh)
 
 
+def differences(recorded: dict[str, Any], flown: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """Per method, over its seeds: the largest differences between two sets of flights, and the
+    mean FAP throughput (Mbit/s) of each."""
+    out = {}
+    for method, seeds in recorded.items():
+        worst = {
+            "position_m": 0.0,
+            "setpoint_m": 0.0,
+            "link_mbps": 0.0,
+            "fap_mbps": 0.0,
+            "reward": 0.0,
+            "decisions": 0,
+            "differing_decisions": 0,
+        }
+        means = {"fap_mean_recorded_mbps": [], "fap_mean_flown_mbps": []}
+        for seed, want in seeds.items():
+            got = flown[method][seed]
+            if len(got) != len(want):
+                raise ValueError(f"{method} seed {seed}: {len(want)} decisions, {len(got)} flown")
+            for a, b in zip(want, got, strict=True):
+                worst["decisions"] += 1
+                worst["differing_decisions"] += a != b
+                for key, name in (
+                    ("positions", "position_m"),
+                    ("setpoint", "setpoint_m"),
+                    ("links", "link_mbps"),
+                    ("faps", "fap_mbps"),
+                ):
+                    pairs = zip(_flat(a[key]), _flat(b[key]), strict=True)
+                    worst[name] = max([worst[name]] + [abs(x - y) for x, y in pairs])
+                worst["reward"] = max(worst["reward"], abs(a["reward"] - b["reward"]))
+                means["fap_mean_recorded_mbps"].extend(_flat(a["faps"]))
+                means["fap_mean_flown_mbps"].extend(_flat(b["faps"]))
+        out[method] = {**worst, **{k: sum(v) / len(v) for k, v in means.items()}}
+    return out
+
+
+def _flat(value: Any) -> list[float]:
+    if isinstance(value, dict):
+        return [x for k in sorted(value) for x in _flat(value[k])]
+    if isinstance(value, list):
+        return [x for v in value for x in _flat(v)]
+    return [float(value)]
+
+
+def compare() -> None:
+    """Fly every golden flight again and print how far it is from the recorded one."""
+    for name in SHIPPED_SCENARIOS:
+        for method, d in differences(load(name), record(name)).items():
+            print(
+                f"{name:<11} {method:<10} decisions {d['differing_decisions']:>4}/"
+                f"{d['decisions']:<4} differ; max |d| position {d['position_m']:.2e} m, "
+                f"setpoint {d['setpoint_m']:.2e} m, link {d['link_mbps']:.3f} Mbit/s, "
+                f"FAP {d['fap_mbps']:.3f} Mbit/s, reward {d['reward']:.4f}; FAP mean "
+                f"{d['fap_mean_recorded_mbps']:.3f} -> {d['fap_mean_flown_mbps']:.3f} Mbit/s"
+            )
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description="Record (or compare) the golden flights.")
+    parser.add_argument("--compare", action="store_true", help="compare, write nothing")
+    if parser.parse_args().compare:
+        compare()
+        return
     GOLDEN.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED_SCENARIOS:
         data = json.dumps(record(name), separators=(",", ":"))

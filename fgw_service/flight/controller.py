@@ -14,9 +14,14 @@ named steps, as ArduPilot's ``SIM_Multicopter::update()`` reads::
     keep_in_venue          (the venue bounds the path)
     track                  (position P -> velocity PI -> acceleration)
     lean_and_thrust        (acceleration -> roll, pitch, collective thrust)
+    at_rest                (settled on a fixed target: the vehicle may stop integrating)
 
-The controller's state and parameters are flat float lists (slots named below), so that the
-step functions read the same interpreted or compiled.
+The steps are compiled with numba (they ran interpreted until issue 15, at half the env's
+cost): the controller's state, parameters, measurement and output are flat float64 arrays
+whose slots are named below. :func:`step_from_jsbsim` takes JSBSim's raw readings (ECEF feet,
+NED feet per second), so that a control period costs one compiled call between the property
+reads and writes; :func:`venue_position` is the one conversion of JSBSim's ECEF position to
+the venue frame.
 """
 
 from __future__ import annotations
@@ -24,10 +29,24 @@ from __future__ import annotations
 import math
 from enum import StrEnum
 
-from fgw_service.flight.jsbsim_model import Airframe
+import numpy as np
+from numba import njit
+
+from fgw_service.flight.frames import GeoFrame
+from fgw_service.flight.jsbsim_model import M_PER_FT, Airframe
 from fgw_service.flight.settings import ControllerGains, FlightLimits, Venue
 
-__all__ = ["Mode", "leg_profile", "new_state", "parameters", "control_step", "follow_target"]
+__all__ = [
+    "Mode",
+    "leg_profile",
+    "new_state",
+    "parameters",
+    "anchor",
+    "control_step",
+    "step_from_jsbsim",
+    "follow_target",
+    "venue_position",
+]
 
 
 class Mode(StrEnum):
@@ -99,18 +118,28 @@ P_WIDTH = 26
 P_HEIGHT = 27
 P_MIN_ALT = 28
 P_MAX_ALT = 29
-N_PARAMS = 30
+P_ORIGIN = 30  # the venue origin in JSBSim's ECEF frame, metres (3; see anchor())
+P_ROT = 33  # ECEF -> venue ENU rotation, row-major (9)
+N_PARAMS = 42
 
 # --- the measurement's slots (venue ENU) -----------------------------------------------------
 M_X, M_Y, M_Z, M_VX, M_VY, M_VZ, M_PHI, M_THETA, M_PSI, M_AGL, M_TIME = range(11)
 N_MEASURED = 11
 
 # --- the outputs: roll, pitch, thrust commands; RESULT says what happened --------------------
-O_ROLL, O_PITCH, O_THRUST, O_RESULT = range(4)
-N_OUT = 4
+O_ROLL, O_PITCH, O_THRUST, O_RESULT, O_REST = range(5)
+N_OUT = 5
 FLYING = 0.0
 TOUCHED_DOWN = 1.0  # the landing is over: the caller stops the motors
 TAKEOFF_DONE = 2.0  # the take-off altitude is reached: position mode from now on
+
+# At rest (O_REST): holding a fixed target with no waypoint due, the planned path settled on it
+# (to REST_PATH_M, which it reaches exactly in practice) and the vehicle within REST_M and
+# REST_MPS of it. A hovering vehicle converges to JSBSim's noise floor (~2e-8 m, ~2e-8 m/s);
+# what integration would still move it from there is below these figures.
+REST_M = 1e-6
+REST_MPS = 1e-6
+REST_PATH_M = 1e-9
 
 
 # the parameters read as they are from the limits and the gains
@@ -137,9 +166,9 @@ _FROM_GAINS = (
 )
 
 
-def new_state(x: float, y: float, z: float, mode: Mode) -> list[float]:
+def new_state(x: float, y: float, z: float, mode: Mode) -> np.ndarray:
     """A controller at rest at (x, y, z): the path there, no integral, the target there."""
-    c = [0.0] * N_STATE
+    c = np.zeros(N_STATE)
     c[PR], c[PR + 1], c[PR + 2] = x, y, z
     c[LAG], c[LAG + 1] = x, y
     c[TARGET], c[TARGET + 1], c[TARGET + 2] = x, y, z
@@ -154,13 +183,15 @@ def parameters(
     airframe: Airframe,
     dt_s: float,
     gravity_mps2: float,
-) -> list[float]:
-    """The controller's parameters as its step functions read them."""
+    home: GeoFrame,
+) -> np.ndarray:
+    """The controller's parameters as its step functions read them (the venue frame's anchor
+    still to be set by :func:`anchor`)."""
     tan_tilt = math.tan(math.radians(limits.max_tilt_deg))
     # never planned harder than 80 % of what the tilt limit can deliver, or the vehicle falls
     # behind its path and then overspeeds to catch up
     path_accel_cap = 0.8 * 9.80665 * tan_tilt
-    p = [0.0] * N_PARAMS
+    p = np.zeros(N_PARAMS)
     p[P_DT] = dt_s
     p[P_A_MAX] = min(limits.max_accel_mps2, path_accel_cap)
     p[P_TAN_TILT] = tan_tilt
@@ -179,7 +210,36 @@ def parameters(
         p[P_HEIGHT] = venue.height_m
         p[P_MIN_ALT] = venue.min_altitude_m
         p[P_MAX_ALT] = venue.max_altitude_m
+    p[P_ROT : P_ROT + 9] = np.array(home._rot).ravel()  # type: ignore[attr-defined]
     return p
+
+
+def anchor(p: np.ndarray, ecef_ft: tuple[float, float, float], enu_m: tuple[float, ...]) -> None:
+    """Anchor the venue frame so that JSBSim's ECEF position ``ecef_ft`` reads as ``enu_m``.
+
+    JSBSim places a vehicle from geodetic initial conditions on its own ellipsoid, whose polar
+    radius in feet differs from WGS-84's by some 6e-5 m, so its ECEF position and the WGS-84
+    ECEF of the same latitude and altitude differ by tens of micrometres. Anchoring each
+    vehicle's frame at its initial position makes the start read exactly as asked; the frames'
+    rotation is the WGS-84 one at home (the venue is small: the ellipsoids' difference varies
+    by far less than a micrometre across it)."""
+    rot = p[P_ROT : P_ROT + 9].reshape(3, 3)
+    ecef_m = np.array(ecef_ft) * M_PER_FT
+    p[P_ORIGIN : P_ORIGIN + 3] = ecef_m - rot.T @ np.array(enu_m[:3], dtype=float)
+
+
+@njit(cache=True)
+def venue_position(p, ex_ft: float, ey_ft: float, ez_ft: float) -> tuple[float, float, float]:
+    """JSBSim's ECEF position (feet) in the venue frame (ENU metres)."""
+    dx = ex_ft * M_PER_FT - p[P_ORIGIN]
+    dy = ey_ft * M_PER_FT - p[P_ORIGIN + 1]
+    dz = ez_ft * M_PER_FT - p[P_ORIGIN + 2]
+    r = P_ROT
+    return (
+        p[r] * dx + p[r + 1] * dy + p[r + 2] * dz,
+        p[r + 3] * dx + p[r + 4] * dy + p[r + 5] * dz,
+        p[r + 6] * dx + p[r + 7] * dy + p[r + 8] * dz,
+    )
 
 
 # --- timed waypoints -------------------------------------------------------------------------
@@ -198,6 +258,7 @@ def leg_profile(distance_m: float, span_s: float, accel_mps2: float) -> tuple[fl
     return (1.0, cruise, cruise / accel_mps2)
 
 
+@njit(cache=True)
 def leg_progress(profile, tau_s: float, span_s: float) -> tuple[float, float]:
     """The fraction of a leg done ``tau_s`` into it, and its rate of change (1/s)."""
     if profile[0] == 0.0:
@@ -215,6 +276,7 @@ def leg_progress(profile, tau_s: float, span_s: float) -> tuple[float, float]:
     return s / distance, v / distance
 
 
+@njit(cache=True)
 def follow_target(c, path, legs, t: float) -> None:
     """Set the target (and its velocity) to where the waypoint path is at time ``t``: ``path``
     rows are (t_s, x, y, z), ``legs`` the :func:`leg_profile` of each leg."""
@@ -240,12 +302,14 @@ def follow_target(c, path, legs, t: float) -> None:
 # --- the control step ------------------------------------------------------------------------
 
 
+@njit(cache=True)
 def _square_root_speed(distance: float, accel: float, gain: float) -> float:
     """The speed that stops in ``distance`` at ``accel``, linear (``gain``) close in."""
     lin = accel / (gain * gain)
     return math.sqrt(2.0 * accel * (distance - 0.5 * lin)) if distance > lin else gain * distance
 
 
+@njit(cache=True)
 def shape_horizontal(c, p) -> tuple[float, float]:
     """The path's horizontal acceleration towards the target (the square-root shaper within the
     speed and acceleration limits; velocity mode only follows the target velocity)."""
@@ -275,6 +339,7 @@ def shape_horizontal(c, p) -> tuple[float, float]:
     return dvx / dt, dvy / dt
 
 
+@njit(cache=True)
 def shape_vertical(c, p, agl: float) -> float:
     """The path's vertical acceleration: the same shaper, or the landing's descent."""
     dt = p[P_DT]
@@ -296,6 +361,7 @@ def shape_vertical(c, p, agl: float) -> float:
     return dvz / dt
 
 
+@njit(cache=True)
 def advance_path(c, p, arx: float, ary: float, arz: float) -> None:
     """Integrate the planned path one control period at its acceleration."""
     dt = p[P_DT]
@@ -307,6 +373,7 @@ def advance_path(c, p, arx: float, ary: float, arz: float) -> None:
     c[VR + 2] += arz * dt
 
 
+@njit(cache=True)
 def keep_on_leash(c, p, x: float, y: float, z: float, vz: float) -> None:
     """The path never leads the vehicle by more than the leash; vertically the leash is short
     (thrust, not tilt, closes it), and during a take-off the path waits for the vehicle to
@@ -324,6 +391,7 @@ def keep_on_leash(c, p, x: float, y: float, z: float, vz: float) -> None:
         c[PR + 2] = z - zl
 
 
+@njit(cache=True)
 def keep_in_venue(c, p) -> None:
     """The venue bounds the path (velocity mode can push at its edge); its altitude floor
     applies to setpoints, not to take-off and landing."""
@@ -339,6 +407,7 @@ def keep_in_venue(c, p) -> None:
         c[VR + 2] = 0.0
 
 
+@njit(cache=True)
 def track(c, p, m, arx: float, ary: float, arz: float) -> tuple[float, float, float]:
     """Position P -> velocity PI -> acceleration; returns the horizontal acceleration and the
     vertical specific thrust ``up`` (m/s^2), both within the tilt and thrust limits.
@@ -387,6 +456,7 @@ def track(c, p, m, arx: float, ary: float, arz: float) -> tuple[float, float, fl
     return acx, acy, up
 
 
+@njit(cache=True)
 def lean_and_thrust(p, m, acx: float, acy: float, up: float) -> tuple[float, float, float]:
     """The acceleration as lean angles in the heading frame and a collective thrust (N)."""
     phi, theta, psi = m[M_PHI], m[M_THETA], m[M_PSI]
@@ -401,6 +471,30 @@ def lean_and_thrust(p, m, acx: float, acy: float, up: float) -> tuple[float, flo
     return roll_cmd, pitch_cmd, min(thrust, p[P_THRUST_MAX])
 
 
+@njit(cache=True)
+def at_rest(c, m, path) -> bool:
+    """Whether the vehicle holds a fixed target and sits on it (see REST_M)."""
+    if c[MODE] == _FOLLOW:
+        if m[M_TIME] < path[len(path) - 1][0]:
+            return False  # a waypoint is still due
+    elif c[MODE] != _POSITION:
+        return False
+    for k in range(3):
+        if (
+            c[TARGET_V + k] != 0.0
+            or abs(c[PR + k] - c[TARGET + k]) > REST_PATH_M
+            or abs(c[VR + k]) > REST_PATH_M
+            or abs(m[M_X + k] - c[TARGET + k]) > REST_M
+            or abs(m[M_VX + k]) > REST_MPS
+        ):
+            return False
+    for k in range(2):
+        if abs(c[LAG + k] - c[PR + k]) > REST_PATH_M or abs(c[LAG + 2 + k]) > REST_PATH_M:
+            return False
+    return True
+
+
+@njit(cache=True)
 def control_step(c, p, m, path, legs, out) -> None:
     """One control period: the named steps, in order, on the state ``c`` with parameters ``p``
     and the measurement ``m``; the commands (and what happened) go to ``out``."""
@@ -414,6 +508,7 @@ def control_step(c, p, m, path, legs, out) -> None:
     acx, acy, up = track(c, p, m, arx, ary, arz)
     out[O_ROLL], out[O_PITCH], out[O_THRUST] = lean_and_thrust(p, m, acx, acy, up)
     out[O_RESULT] = FLYING
+    out[O_REST] = 0.0
     if c[MODE] == _LANDING and m[M_AGL] < TOUCHDOWN_AGL_M:
         c[TOUCHDOWN_S] += p[P_DT]
         if c[TOUCHDOWN_S] >= TOUCHDOWN_HOLD_S and abs(m[M_VZ]) < 0.3:
@@ -422,3 +517,27 @@ def control_step(c, p, m, path, legs, out) -> None:
     if c[MODE] == _TAKEOFF and abs(c[TARGET + 2] - m[M_Z]) < TAKEOFF_DONE_M:
         c[MODE] = _POSITION
         out[O_RESULT] = TAKEOFF_DONE
+    elif at_rest(c, m, path):
+        out[O_REST] = 1.0
+
+
+@njit(cache=True)
+def step_from_jsbsim(
+    c, p, m, path, legs, out, ecef_ft, ned_fps, attitude_rad, agl_ft: float, time_s: float
+) -> bool:
+    """One control period from JSBSim's raw readings: ECEF position (ft), NED velocity (ft/s),
+    (roll, pitch, heading) and height above ground (ft). False, with nothing changed, when the
+    readings are not finite (the flight model has broken down)."""
+    x, y, z = venue_position(p, ecef_ft[0], ecef_ft[1], ecef_ft[2])
+    m[M_X], m[M_Y], m[M_Z] = x, y, z
+    m[M_VX] = ned_fps[1] * M_PER_FT
+    m[M_VY] = ned_fps[0] * M_PER_FT
+    m[M_VZ] = -ned_fps[2] * M_PER_FT
+    m[M_PHI], m[M_THETA], m[M_PSI] = attitude_rad[0], attitude_rad[1], attitude_rad[2]
+    m[M_AGL] = agl_ft * M_PER_FT
+    m[M_TIME] = time_s
+    for k in range(M_AGL):
+        if not math.isfinite(m[k]):
+            return False
+    control_step(c, p, m, path, legs, out)
+    return True

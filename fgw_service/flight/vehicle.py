@@ -41,6 +41,11 @@ __all__ = [
 #: fgw_quad's figures, read from its model file (models/aircraft/fgw_quad/fgw_quad.xml)
 _AIRFRAME = airframe()
 _THRUST_PROPS = tuple(f"fcs/fgw/{r}-thrust-n" for r in _AIRFRAME.rotors)
+_VELOCITY = ctl.CODE[Mode.VELOCITY]
+# A vehicle the controller finds at rest for this many control periods in a row, with its body
+# rates within _REST_RPS, stops integrating until its next command (Multirotor, rest_skipping).
+_REST_PERIODS = 40
+_REST_RPS = 1e-6
 
 
 class CommandRefused(RuntimeError):
@@ -175,6 +180,10 @@ class Multirotor:
         sim_rate_hz: JSBSim's integration rate (docs/flight.md, "Integration rate").
         control_rate_hz: the Python position/velocity loop's rate; must divide ``sim_rate_hz``.
         heading_deg: the heading held, clockwise from north.
+        rest_skipping: a vehicle at rest (holding a fixed target with no waypoint due, settled
+            on it to a micrometre, in still air) stops integrating until its next command:
+            only its clock moves, and its state is what integration would keep within a
+            micrometre (docs/flight.md, "Speed"). False integrates every step.
     """
 
     def __init__(
@@ -192,6 +201,7 @@ class Multirotor:
         sim_rate_hz: float = 80.0,
         control_rate_hz: float = 40.0,
         heading_deg: float = 0.0,
+        rest_skipping: bool = True,
     ) -> None:
         if not isinstance(name, str) or not name:
             raise TypeError(f"name must be a non-empty string, got {name!r}")
@@ -211,6 +221,7 @@ class Multirotor:
                 f"control_rate_hz ({control_rate_hz:g}) must divide sim_rate_hz ({sim_rate_hz:g})"
             )
         self.name = name
+        self.rest_skipping = bool(rest_skipping)
         self._limits = limits or FlightLimits()
         self.gains = gains or ControllerGains()
         self.venue = Venue.from_settings(venue) if venue is not None else None
@@ -226,6 +237,20 @@ class Multirotor:
         self.limits = self._limits  # derived caps (see the setter)
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
+        # JSBSim's properties the loop reads and writes, as nodes (no path lookup per access)
+        node = self._fdm.get_property_manager().get_node
+        self._ecef = tuple(node(f"position/ecef-{a}-ft", False).get_double_value for a in "xyz")
+        self._ned = tuple(
+            node(f"velocities/v-{a}-fps", False).get_double_value for a in ("north", "east", "down")
+        )
+        self._attitude = tuple(
+            node(f"attitude/{a}-rad", False).get_double_value for a in ("phi", "theta", "psi")
+        )
+        self._agl = node("position/h-agl-ft", False).get_double_value
+        self._set_roll, self._set_pitch, self._set_heading, self._set_thrust = (
+            node(f"fcs/fgw/{a}", False).set_double_value
+            for a in ("roll-cmd-rad", "pitch-cmd-rad", "heading-cmd-rad", "thrust-cmd-n")
+        )
         self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.reset(start_m=start_m, airborne=airborne, heading_deg=heading_deg)
 
@@ -314,17 +339,19 @@ class Multirotor:
         self._gravity_mps2 = fdm["accelerations/gravity-ft_sec2"] * M_PER_FT
 
         self._set_parameters()
+        ctl.anchor(self._p, tuple(get() for get in self._ecef), (x, y, z))
         self._time_s = 0.0
         self._owed_steps = 0.0
         self._ctrl_countdown = 0
         # the controller's state, the measurement and output it exchanges with the vehicle,
         # the waypoint path (t_s, x, y, z) and its legs' profiles
         self._c = ctl.new_state(x, y, z, Mode.POSITION if airborne else Mode.LANDED)
-        self._m = [0.0] * ctl.N_MEASURED
-        self._out = [0.0] * ctl.N_OUT
-        self._path: list[tuple[float, float, float, float]] = []
-        self._legs: list[tuple[float, float, float]] = []
+        self._m = np.zeros(ctl.N_MEASURED)
+        self._out = np.zeros(ctl.N_OUT)
+        self._path = np.zeros((1, 4))
+        self._legs = np.zeros((0, 3))
         self._vel_cmd_time_s = 0.0
+        self._wake()
         if airborne:
             self._armed = True
             self._landed = False
@@ -378,11 +405,21 @@ class Multirotor:
         self._limits = limits
         if hasattr(self, "_gravity_mps2"):
             self._set_parameters()
+            self._wake()
 
     def _set_parameters(self) -> None:
-        self._p = ctl.parameters(
-            self._limits, self.gains, self.venue, _AIRFRAME, self._dt_ctrl, self._gravity_mps2
+        p = ctl.parameters(
+            self._limits,
+            self.gains,
+            self.venue,
+            _AIRFRAME,
+            self._dt_ctrl,
+            self._gravity_mps2,
+            self.home,
         )
+        if hasattr(self, "_p"):  # the venue frame's anchor stays (see reset)
+            p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3] = self._p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3]
+        self._p = p
 
     def set_heading_target(self, heading_deg: float) -> None:
         """Turn to and hold ``heading_deg`` (clockwise from north) at the yaw-rate limit."""
@@ -392,6 +429,7 @@ class Multirotor:
             raise ValueError(f"heading_deg must be finite, got {heading_deg!r}")
         self._heading_deg = float(heading_deg)
         self._heading_rad = math.radians(heading_deg)
+        self._wake()
 
     @property
     def armed(self) -> bool:
@@ -409,7 +447,18 @@ class Multirotor:
         return ctl.MODES[int(self._c[ctl.MODE])]
 
     def _set_mode(self, mode: Mode) -> None:
+        """Every command ends in a mode: a vehicle at rest flies again."""
         self._c[ctl.MODE] = ctl.CODE[mode]
+        self._wake()
+
+    def _wake(self) -> None:
+        self._resting = False
+        self._rest_periods = 0
+
+    @property
+    def resting(self) -> bool:
+        """At rest and not integrating (see ``rest_skipping``)."""
+        return self._resting
 
     def _set_target(self, x: float, y: float, z: float, mode: Mode) -> None:
         """Fly to (x, y, z) and stop there."""
@@ -535,14 +584,15 @@ class Multirotor:
             path.append((wp.t_s, x, y, z))
         if path[0][0] > self._time_s:
             path.insert(0, (self._time_s, c[ctl.PR], c[ctl.PR + 1], c[ctl.PR + 2]))
-        self._path = path
         accel = 0.8 * self._p[ctl.P_A_MAX]
-        self._legs = [
+        legs = [
             ctl.leg_profile(
                 math.dist(path[k - 1][1:3], path[k][1:3]), path[k][0] - path[k - 1][0], accel
             )
             for k in range(1, len(path))
         ]
+        self._path = np.array(path, dtype=float)
+        self._legs = np.array(legs, dtype=float).reshape(-1, 3)
         self._set_mode(Mode.FOLLOW)
         ctl.follow_target(c, self._path, self._legs, self._time_s)
 
@@ -579,63 +629,92 @@ class Multirotor:
         per = self._steps_per_control
         dt = self._dt_sim
         countdown = self._ctrl_countdown
-        for i in range(n):
+        t = self._time_s
+        done = 0
+        while done < n:
+            if self._resting:  # from this step on (the last commands written, the state kept)
+                self._time_s = t
+                self._rest(n - done, countdown)
+                return
             if countdown == 0:
-                self._ctrl_countdown = 0
+                self._time_s = t
                 self._control()
                 if self._landed:
-                    self._time_s += dt * (n - i)
+                    self._time_s = t + dt * (n - done)
                     return
                 countdown = per
-            run()
-            countdown -= 1
-            self._time_s += dt
+                continue  # the vehicle may have come to rest
+            k = min(countdown, n - done)
+            for _ in range(k):
+                run()
+                t += dt
+            countdown -= k
+            done += k
+        self._time_s = t
         self._ctrl_countdown = countdown
 
+    def _rest(self, n: int, countdown: int) -> None:
+        """``n`` steps at rest: the clock advances as integrating would advance it (step by
+        step, the same float sums), the control phase with it; the state stays."""
+        t = self._time_s
+        dt = self._dt_sim
+        for _ in range(n):
+            t += dt
+        self._time_s = t
+        self._ctrl_countdown = (countdown - n) % self._steps_per_control
+
     def _read_position(self) -> tuple[float, float, float]:
-        fdm = self._fdm
-        return self.home.geodetic_rad_to_enu(
-            fdm["position/lat-geod-rad"],
-            fdm["position/long-gc-rad"],
-            fdm["position/geod-alt-ft"] * M_PER_FT,
-        )
+        x, y, z = self._ecef
+        return ctl.venue_position(self._p, x(), y(), z())
 
     def _control(self) -> None:
         """One control period: read the true state, run the position controller on it and
         command JSBSim's attitude loops (or stop the motors once landed)."""
-        fdm = self._fdm
-        x, y, z = self._read_position()
-        vx = fdm["velocities/v-east-fps"] * M_PER_FT
-        vy = fdm["velocities/v-north-fps"] * M_PER_FT
-        vz = -fdm["velocities/v-down-fps"] * M_PER_FT
-        phi = fdm["attitude/phi-rad"]
-        theta = fdm["attitude/theta-rad"]
-        psi = fdm["attitude/psi-rad"]
-        if not math.isfinite(x + y + z + vx + vy + vz + phi + theta + psi):
-            raise FlightModelError(
-                f"{self.name}: JSBSim's state is no longer finite at t = {self._time_s:.3f} s "
-                f"(position {x}, {y}, {z}; velocity {vx}, {vy}, {vz})"
-            )
-        m = self._m
-        m[ctl.M_X], m[ctl.M_Y], m[ctl.M_Z] = x, y, z
-        m[ctl.M_VX], m[ctl.M_VY], m[ctl.M_VZ] = vx, vy, vz
-        m[ctl.M_PHI], m[ctl.M_THETA], m[ctl.M_PSI] = phi, theta, psi
-        m[ctl.M_AGL] = fdm["position/h-agl-ft"] * M_PER_FT
-        m[ctl.M_TIME] = self._time_s
         if (
-            self._c[ctl.MODE] == ctl.CODE[Mode.VELOCITY]
+            self._c[ctl.MODE] == _VELOCITY
             and self._time_s - self._vel_cmd_time_s > self._limits.velocity_timeout_s
         ):
             self._stop_at_stopping_point()
+        ex, ey, ez = self._ecef
+        vn, ve, vd = self._ned
+        phi, theta, psi = self._attitude
         out = self._out
-        ctl.control_step(self._c, self._p, m, self._path, self._legs, out)
+        if not ctl.step_from_jsbsim(
+            self._c,
+            self._p,
+            self._m,
+            self._path,
+            self._legs,
+            out,
+            (ex(), ey(), ez()),
+            (vn(), ve(), vd()),
+            (phi(), theta(), psi()),
+            self._agl(),
+            self._time_s,
+        ):
+            s = self._fdm
+            raise FlightModelError(
+                f"{self.name}: JSBSim's state is no longer finite at t = {self._time_s:.3f} s "
+                f"(position {self._read_position()}; velocity "
+                f"{s['velocities/v-north-fps']}, {s['velocities/v-east-fps']} ft/s N, E)"
+            )
         if out[ctl.O_RESULT] == ctl.TOUCHED_DOWN:
             self._touch_down()
             return
-        fdm["fcs/fgw/roll-cmd-rad"] = out[ctl.O_ROLL]
-        fdm["fcs/fgw/pitch-cmd-rad"] = out[ctl.O_PITCH]
-        fdm["fcs/fgw/heading-cmd-rad"] = self._heading_rad
-        fdm["fcs/fgw/thrust-cmd-n"] = out[ctl.O_THRUST]
+        self._set_roll(out[ctl.O_ROLL])
+        self._set_pitch(out[ctl.O_PITCH])
+        self._set_heading(self._heading_rad)
+        self._set_thrust(out[ctl.O_THRUST])
+        if out[ctl.O_REST] and self.rest_skipping and not self.wind.enabled:
+            self._rest_periods += 1
+            if self._rest_periods >= _REST_PERIODS and self._rates_at_rest():
+                self._resting = True
+        else:
+            self._rest_periods = 0
+
+    def _rates_at_rest(self) -> bool:
+        fdm = self._fdm
+        return all(abs(fdm[f"velocities/{r}-rad_sec"]) <= _REST_RPS for r in ("p", "q", "r"))
 
     def _stop_at_stopping_point(self) -> None:
         """A stale velocity command: stop at the stopping point, as ArduPilot GUIDED does."""
