@@ -11,11 +11,12 @@ commit, with the reason in the commit message::
 
     .venv/bin/python -m tests.golden            # rewrites tests/data/golden/*.json.gz
 
-Before re-recording, ``--compare`` flies them again and prints, for every scenario and method,
-how far the new flights are from the recorded ones (positions, setpoints, link and FAP
-throughputs, rewards, and the mean FAP throughput of each), writing nothing::
+``--compare`` prints first, for every scenario and method, how far the new flights are from
+the recorded ones (positions, setpoints, link and FAP throughputs, rewards, and the mean FAP
+throughput of each): the evidence a re-recording's commit message quotes. ``--no-write``
+compares only::
 
-    .venv/bin/python -m tests.golden --compare
+    .venv/bin/python -m tests.golden --compare [--no-write]
 """
 
 from __future__ import annotations
@@ -132,32 +133,45 @@ def _flat(value: Any) -> list[float]:
     return [float(value)]
 
 
-def compare() -> None:
-    """Fly every golden flight again and print how far it is from the recorded one."""
+def compare(write: bool = False) -> None:
+    """Fly every golden flight again and print how far it is from the recorded one; with
+    ``write``, record the new flights too (one flight of each, not two)."""
     for name in SHIPPED_SCENARIOS:
-        for method, d in differences(load(name), record(name)).items():
+        flown = record(name)
+        for method, d in differences(load(name), flown).items():
             print(
                 f"{name:<11} {method:<10} decisions {d['differing_decisions']:>4}/"
                 f"{d['decisions']:<4} differ; max |d| position {d['position_m']:.2e} m, "
                 f"setpoint {d['setpoint_m']:.2e} m, link {d['link_mbps']:.3f} Mbit/s, "
                 f"FAP {d['fap_mbps']:.3f} Mbit/s, reward {d['reward']:.4f}; FAP mean "
-                f"{d['fap_mean_recorded_mbps']:.3f} -> {d['fap_mean_flown_mbps']:.3f} Mbit/s"
+                f"{d['fap_mean_recorded_mbps']:.3f} -> {d['fap_mean_flown_mbps']:.3f} Mbit/s",
+                flush=True,
             )
+        if write:
+            _write(name, flown)
+
+
+def _write(name: str, flights: dict[str, Any]) -> None:
+    GOLDEN.mkdir(parents=True, exist_ok=True)
+    data = json.dumps(flights, separators=(",", ":"))
+    # mtime=0: the same flights give the same bytes, so git sees no change when none is
+    with gzip.GzipFile(path_for(name), "wb", mtime=0) as fh:
+        fh.write(data.encode("utf-8"))
+    print(f"{path_for(name).relative_to(REPO)}: {path_for(name).stat().st_size} bytes")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="Record (or compare) the golden flights.")
-    parser.add_argument("--compare", action="store_true", help="compare, write nothing")
-    if parser.parse_args().compare:
-        compare()
+    parser.add_argument("--compare", action="store_true", help="print the differences first")
+    parser.add_argument(
+        "--no-write", action="store_true", help="with --compare: compare only, write nothing"
+    )
+    args = parser.parse_args()
+    if args.compare:
+        compare(write=not args.no_write)
         return
-    GOLDEN.mkdir(parents=True, exist_ok=True)
     for name in SHIPPED_SCENARIOS:
-        data = json.dumps(record(name), separators=(",", ":"))
-        # mtime=0: the same flights give the same bytes, so git sees no change when none is
-        with gzip.GzipFile(path_for(name), "wb", mtime=0) as fh:
-            fh.write(data.encode("utf-8"))
-        print(f"{path_for(name).relative_to(REPO)}: {path_for(name).stat().st_size} bytes")
+        _write(name, record(name))
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ named steps, as ArduPilot's ``SIM_Multicopter::update()`` reads::
     keep_in_venue          (the venue bounds the path)
     track                  (position P -> velocity PI -> acceleration)
     lean_and_thrust        (acceleration -> roll, pitch, collective thrust)
-    at_rest                (settled on a fixed target: the vehicle may stop integrating)
+    hold_until, at_rest    (settled on a target that holds: the vehicle may stop integrating)
 
 The steps are compiled with numba (they ran interpreted until issue 15, at half the env's
 cost): the controller's state, parameters, measurement and output are flat float64 arrays
@@ -127,8 +127,8 @@ M_X, M_Y, M_Z, M_VX, M_VY, M_VZ, M_PHI, M_THETA, M_PSI, M_AGL, M_TIME = range(11
 N_MEASURED = 11
 
 # --- the outputs: roll, pitch, thrust commands; RESULT says what happened --------------------
-O_ROLL, O_PITCH, O_THRUST, O_RESULT, O_REST = range(5)
-N_OUT = 5
+O_ROLL, O_PITCH, O_THRUST, O_RESULT, O_REST, O_WAKE_S = range(6)
+N_OUT = 6
 FLYING = 0.0
 TOUCHED_DOWN = 1.0  # the landing is over: the caller stops the motors
 TAKEOFF_DONE = 2.0  # the take-off altitude is reached: position mode from now on
@@ -472,13 +472,29 @@ def lean_and_thrust(p, m, acx: float, acy: float, up: float) -> tuple[float, flo
 
 
 @njit(cache=True)
-def at_rest(c, m, path) -> bool:
-    """Whether the vehicle holds a fixed target and sits on it (see REST_M)."""
-    if c[MODE] == _FOLLOW:
-        if m[M_TIME] < path[len(path) - 1][0]:
-            return False  # a waypoint is still due
-    elif c[MODE] != _POSITION:
-        return False
+def hold_until(c, path, t: float) -> float:
+    """Until when the target stays where it is: for ever (inf) in position mode or past the
+    last waypoint, the end of a hover leg (a leg between two equal waypoints), or -1 when the
+    target moves (a leg, a velocity, a take-off or a landing)."""
+    if c[MODE] == _POSITION:
+        return math.inf
+    if c[MODE] != _FOLLOW:
+        return -1.0
+    last = len(path) - 1
+    if t >= path[last][0] or last == 0:
+        return math.inf
+    for k in range(1, last + 1):
+        if t < path[k][0]:
+            for axis in range(1, 4):
+                if path[k][axis] != path[k - 1][axis]:
+                    return -1.0
+            return path[k][0]
+    return -1.0
+
+
+@njit(cache=True)
+def at_rest(c, m) -> bool:
+    """Whether the vehicle sits on a target that holds still (see REST_M)."""
     for k in range(3):
         if (
             c[TARGET_V + k] != 0.0
@@ -517,8 +533,10 @@ def control_step(c, p, m, path, legs, out) -> None:
     if c[MODE] == _TAKEOFF and abs(c[TARGET + 2] - m[M_Z]) < TAKEOFF_DONE_M:
         c[MODE] = _POSITION
         out[O_RESULT] = TAKEOFF_DONE
-    elif at_rest(c, m, path):
-        out[O_REST] = 1.0
+    else:
+        out[O_WAKE_S] = hold_until(c, path, m[M_TIME])
+        if out[O_WAKE_S] >= 0.0 and at_rest(c, m):
+            out[O_REST] = 1.0
 
 
 @njit(cache=True)

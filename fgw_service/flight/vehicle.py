@@ -44,7 +44,7 @@ _THRUST_PROPS = tuple(f"fcs/fgw/{r}-thrust-n" for r in _AIRFRAME.rotors)
 _VELOCITY = ctl.CODE[Mode.VELOCITY]
 # A vehicle the controller finds at rest for this many control periods in a row, with its body
 # rates within _REST_RPS, stops integrating until its next command (Multirotor, rest_skipping).
-_REST_PERIODS = 40
+_REST_PERIODS = 80
 _REST_RPS = 1e-6
 
 
@@ -184,6 +184,9 @@ class Multirotor:
             on it to a micrometre, in still air) stops integrating until its next command:
             only its clock moves, and its state is what integration would keep within a
             micrometre (docs/flight.md, "Speed"). False integrates every step.
+        trim: an airborne start hovers in trim (:meth:`_trim_hover`), not sagging by some
+            millimetres while the integrators learn the Earth's rotation; False starts with
+            the integrators at zero, as before issue 15.
     """
 
     def __init__(
@@ -202,6 +205,7 @@ class Multirotor:
         control_rate_hz: float = 40.0,
         heading_deg: float = 0.0,
         rest_skipping: bool = True,
+        trim: bool = True,
     ) -> None:
         if not isinstance(name, str) or not name:
             raise TypeError(f"name must be a non-empty string, got {name!r}")
@@ -222,6 +226,7 @@ class Multirotor:
             )
         self.name = name
         self.rest_skipping = bool(rest_skipping)
+        self.trim = bool(trim)
         self._limits = limits or FlightLimits()
         self.gains = gains or ControllerGains()
         self.venue = Venue.from_settings(venue) if venue is not None else None
@@ -356,14 +361,18 @@ class Multirotor:
             self._armed = True
             self._landed = False
             # Spin the rotors up to hover thrust without moving (integration suspended), so an
-            # airborne start does not sag while the rotor lags charge.
+            # airborne start does not sag while the rotor lags charge; then trim.
             fdm["fcs/fgw/armed"] = 1.0
             fdm["fcs/fgw/heading-cmd-rad"] = self._heading_rad
             fdm["fcs/fgw/thrust-cmd-n"] = _AIRFRAME.mass_kg * self._gravity_mps2
             fdm.suspend_integration()
             for _ in range(int(0.3 * self.sim_rate_hz)):
                 self._run()
+            if self.trim:
+                self._trim_hover()
             fdm.resume_integration()
+            if self.trim:
+                fdm.run_ic()
         else:
             self._armed = False
             self._landed = True
@@ -375,6 +384,33 @@ class Multirotor:
         # Wind and turbulence only now: JSBSim's turbulence filters turn to NaN when stepped
         # with integration suspended (a zero time step).
         self._apply_wind()
+
+    def _trim_hover(self) -> None:
+        """Start the hover in trim: the velocity loops' integrators at what holding still takes.
+
+        Gravity (``accelerations/gravity-ft_sec2``) is not all a hovering vehicle feels: the
+        Earth's rotation takes some 0.019 m/s^2 off it at the venue's latitude, and the rotors
+        lag their command. Left to the integrators, that bias sags the vehicle by millimetres
+        over its first seconds. Here JSBSim's own acceleration at the spun-up thrust (read with
+        the integration suspended) gives the trim: the thrust that cancels it, and the
+        integrators that command that thrust with zero errors; the rotors are then spun to it.
+        """
+        fdm = self._fdm
+        mass = _AIRFRAME.mass_kg
+        grav = self._gravity_mps2
+        for _ in range(3):  # the rotors converge on the trimmed thrust in a few rounds
+            thrust = sum(fdm[prop] for prop in _THRUST_PROPS)
+            fwd = fdm["accelerations/udot-ft_sec2"] * M_PER_FT
+            rgt = fdm["accelerations/vdot-ft_sec2"] * M_PER_FT
+            down = fdm["accelerations/wdot-ft_sec2"] * M_PER_FT
+            cpsi, spsi = math.cos(self._heading_rad), math.sin(self._heading_rad)
+            c = self._c
+            c[ctl.INTEG] -= fwd * spsi + rgt * cpsi  # east
+            c[ctl.INTEG + 1] -= fwd * cpsi - rgt * spsi  # north
+            c[ctl.INTEG + 2] = (thrust + mass * down) / mass - grav
+            fdm["fcs/fgw/thrust-cmd-n"] = mass * (grav + c[ctl.INTEG + 2])
+            for _ in range(int(0.3 * self.sim_rate_hz)):
+                self._run()
 
     def _apply_wind(self) -> None:
         fdm = self._fdm
@@ -454,6 +490,7 @@ class Multirotor:
     def _wake(self) -> None:
         self._resting = False
         self._rest_periods = 0
+        self._wake_s = math.inf
 
     @property
     def resting(self) -> bool:
@@ -634,8 +671,11 @@ class Multirotor:
         while done < n:
             if self._resting:  # from this step on (the last commands written, the state kept)
                 self._time_s = t
-                self._rest(n - done, countdown)
-                return
+                rested = self._rest(n - done)
+                countdown = (countdown - rested) % per
+                t = self._time_s
+                done += rested
+                continue
             if countdown == 0:
                 self._time_s = t
                 self._control()
@@ -653,15 +693,21 @@ class Multirotor:
         self._time_s = t
         self._ctrl_countdown = countdown
 
-    def _rest(self, n: int, countdown: int) -> None:
-        """``n`` steps at rest: the clock advances as integrating would advance it (step by
-        step, the same float sums), the control phase with it; the state stays."""
+    def _rest(self, n: int) -> int:
+        """Up to ``n`` steps at rest: the clock advances as integrating would advance it (step
+        by step, the same float sums), the state stays. At the end of a hover leg the vehicle
+        wakes (the next leg is due); returns the steps rested."""
         t = self._time_s
         dt = self._dt_sim
-        for _ in range(n):
+        wake = self._wake_s
+        for i in range(n):
+            if t >= wake:
+                self._wake()
+                self._time_s = t
+                return i
             t += dt
         self._time_s = t
-        self._ctrl_countdown = (countdown - n) % self._steps_per_control
+        return n
 
     def _read_position(self) -> tuple[float, float, float]:
         x, y, z = self._ecef
@@ -709,6 +755,7 @@ class Multirotor:
             self._rest_periods += 1
             if self._rest_periods >= _REST_PERIODS and self._rates_at_rest():
                 self._resting = True
+                self._wake_s = out[ctl.O_WAKE_S]
         else:
             self._rest_periods = 0
 

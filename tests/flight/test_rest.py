@@ -14,9 +14,7 @@ _REST_TOLERANCE_M = 3e-6
 
 def _pair(**kwargs) -> tuple[Multirotor, Multirotor]:
     resting = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue(), **kwargs)
-    flown = Multirotor(
-        start_m=(500.0, 500.0, 40.0), venue=Venue(), rest_skipping=False, **kwargs
-    )
+    flown = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue(), rest_skipping=False, **kwargs)
     return resting, flown
 
 
@@ -49,17 +47,22 @@ def test_a_hovering_vehicle_rests_and_matches_integration() -> None:
     assert np.linalg.norm(resting.state.position_m - [525.0, 490.0, 45.0]) < 0.5
 
 
-def test_no_rest_while_a_waypoint_is_due_or_in_wind() -> None:
+def test_a_hover_leg_rests_until_the_next_leg_is_due_and_wind_never_rests() -> None:
     resting, flown = _pair()
-    for v in (resting, flown):
-        v.follow([Waypoint(40.0, (500.0, 500.0)), Waypoint(60.0, (540.0, 500.0))])
-    for v in (resting, flown):
-        v.advance(39.0)
-    assert not resting.resting  # hovering on a waypoint, but the next one is due
-    for v in (resting, flown):
-        v.advance(60.0)
-    assert resting.resting  # past the last waypoint
-    assert _deviation_m(resting, flown) <= _REST_TOLERANCE_M
+    for v in (resting, flown):  # hover where it is until 20 s, then a 40 m leg by 40 s
+        v.follow([Waypoint(20.0, (500.0, 500.0)), Waypoint(40.0, (540.0, 500.0))])
+        v.advance(19.0)
+    assert resting.resting  # the target holds until the leg is due
+    worst = _deviation_m(resting, flown)
+    for _ in range(162):  # to 100 s
+        resting.advance(0.5)
+        flown.advance(0.5)
+        worst = max(worst, _deviation_m(resting, flown))
+        if abs(resting.time_s - 21.0) < 1e-9:
+            assert not resting.resting  # woken at 20 s: flying the leg
+    assert worst <= 1e-5
+    assert np.linalg.norm(resting.state.position_m - [540.0, 500.0, 40.0]) < 0.3
+    assert resting.resting  # past the last waypoint, settled
     windy = Multirotor(
         start_m=(500.0, 500.0, 40.0), venue=Venue(), wind=WindSettings(speed_mps=2.0)
     )
