@@ -3,8 +3,9 @@
 Run as ``python benchmarks/flight.py [--quick]``. Prints readable tables and, as its last line,
 one JSON object with the figures. What it measures:
 
-* **speed**: simulated seconds per wall-clock second for one vehicle (hovering, and flying
-  random 25 m setpoints once a second as the training env does) and per vehicle of a 3-vehicle
+* **speed**: simulated seconds per wall-clock second for one vehicle (hovering, which a vehicle
+  at rest does without integrating, and flying random 25 m setpoints once a second as the
+  training env does: integrated all the way) and per vehicle of a 3-vehicle
   ``Fleet`` advanced 1 s at a time sampled every 0.1 s; the cost of ``reset`` against building
   a new vehicle (JSBSim's XML parse);
 * **integration rate**: the same manoeuvre (a 25 m step, then a 200 m leg) at several JSBSim
@@ -14,6 +15,10 @@ one JSON object with the figures. What it measures:
 
 In the two rate tables "x real" includes reading the full state every 0.05 s, so it is lower
 than the speed figures below, which read positions only as the env does.
+
+``--speed-only`` skips the rate studies; ``--baseline REV`` measures the speed figures of
+revision REV's package too, in the same run (e.g. ``3cc59f7``: the interpreted controller and
+every vehicle integrated, the old path), and prints the speed-ups.
 """
 
 from __future__ import annotations
@@ -27,7 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import baseline  # noqa: E402  (benchmarks/baseline.py)
+
+baseline.use_tree()
 
 from fgw_service.flight import Fleet, Multirotor, Venue  # noqa: E402
 
@@ -90,6 +98,9 @@ def _manoeuvre(sim_rate_hz: float, control_rate_hz: float) -> dict[str, float | 
 
 def _speed_single(seconds: float) -> dict[str, float]:
     rng = np.random.default_rng(1)
+    warm = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())  # compiled code loaded
+    warm.set_position_target((510.0, 500.0, 40.0))
+    warm.advance(2.0)
     v = Multirotor(start_m=(500.0, 500.0, 40.0), venue=Venue())
     t0, c0 = time.perf_counter(), time.process_time()
     v.advance(seconds)
@@ -206,8 +217,13 @@ def _reset_cost(n: int) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (a smoke check)")
+    parser.add_argument("--speed-only", action="store_true", help="skip the rate studies")
+    parser.add_argument("--baseline", metavar="REV", help="measure REV's package too (old path)")
     args = parser.parse_args()
     seconds = 60.0 if args.quick else 300.0
+    if args.speed_only:
+        _speed(seconds, args)
+        return
 
     print("Integration rate (control loop 40 Hz); reference: JSBSim at 480 Hz")
     ref = _manoeuvre(480.0, 40.0)
@@ -261,6 +277,16 @@ def main() -> None:
             f"{r['max_tilt_deg']:9.1f} {r['max_speed_mps']:10.2f} {r['x_realtime']:8.0f}"
         )
 
+    figures = {"integration_rate": rates, "control_rate": controls}
+    _speed(seconds, args, figures)
+
+
+def _speed(seconds: float, args: argparse.Namespace, figures: dict | None = None) -> None:
+    """The speed figures (and the baseline's, measured first, with the speed-ups)."""
+    old = None
+    if args.baseline:
+        extra = ["--quick"] if args.quick else []
+        old = baseline.run(args.baseline, Path(__file__), "--speed-only", *extra)
     single = _speed_single(seconds)
     fleet = _speed_fleet(seconds / 3.0)
     reset = _reset_cost(200)
@@ -293,6 +319,7 @@ def main() -> None:
         f"{inner['python_inner_ms_per_sim_s']:.2f} ms per simulated s, on top"
     )
     figures = {
+        **(figures or {}),
         "benchmark": "flight",
         "sim_rate_hz": 80.0,
         "control_rate_hz": 40.0,
@@ -305,10 +332,24 @@ def main() -> None:
         "reset_ms": reset["reset_ms"],
         "new_vehicle_ms": reset["new_vehicle_ms"],
         "inner_loops": inner,
-        "integration_rate": rates,
-        "control_rate": controls,
     }
+    if old is not None:
+        figures["baseline"] = {"rev": args.baseline, **{k: old[k] for k in _SPEED_KEYS}}
+        print(f"\nAgainst {args.baseline} (the old path), measured first in this run:")
+        for key in _SPEED_KEYS:
+            figures[f"speedup_{key}"] = figures[key] / old[key]
+            ratio = figures[key] / old[key]
+            print(f"  {key:<30} {old[key]:8.0f} -> {figures[key]:8.0f}  ({ratio:.2f}x)")
     print(json.dumps(figures))
+
+
+_SPEED_KEYS = (
+    "hover_x_realtime",
+    "moving_x_realtime",
+    "hover_x_cpu",
+    "moving_x_cpu",
+    "fleet3_per_vehicle_x_realtime",
+)
 
 
 if __name__ == "__main__":

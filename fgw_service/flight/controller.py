@@ -18,10 +18,10 @@ named steps, as ArduPilot's ``SIM_Multicopter::update()`` reads::
 
 The steps are compiled with numba (they ran interpreted until issue 15, at half the env's
 cost): the controller's state, parameters, measurement and output are flat float64 arrays
-whose slots are named below. :func:`step_from_jsbsim` takes JSBSim's raw readings (ECEF feet,
-NED feet per second), so that a control period costs one compiled call between the property
-reads and writes; :func:`venue_position` is the one conversion of JSBSim's ECEF position to
-the venue frame.
+whose slots are named below, in one buffer. :func:`step_holding` (and :func:`step_following`)
+takes JSBSim's raw readings (ECEF feet, NED feet per second), so that a control period costs
+one compiled call between the property reads and writes; :func:`venue_position` is the one
+conversion of JSBSim's ECEF position to the venue frame.
 """
 
 from __future__ import annotations
@@ -43,7 +43,9 @@ __all__ = [
     "parameters",
     "anchor",
     "control_step",
-    "step_from_jsbsim",
+    "buffer",
+    "step_following",
+    "step_holding",
     "follow_target",
     "venue_position",
 ]
@@ -539,19 +541,29 @@ def control_step(c, p, m, path, legs, out) -> None:
             out[O_REST] = 1.0
 
 
+# --- one buffer for the state, parameters, measurement and output (one array to pass) -------
+W_C = 0
+W_P = W_C + N_STATE
+W_M = W_P + N_PARAMS
+W_OUT = W_M + N_MEASURED
+N_W = W_OUT + N_OUT
+
+
+def buffer() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The controller's buffer and its views: (buffer, state, parameters, measurement, out)."""
+    w = np.zeros(N_W)
+    return w, w[W_C:W_P], w[W_P:W_M], w[W_M:W_OUT], w[W_OUT:N_W]
+
+
 @njit(cache=True)
-def step_from_jsbsim(
-    c, p, m, path, legs, out, ecef_ft, ned_fps, attitude_rad, agl_ft: float, time_s: float
-) -> bool:
-    """One control period from JSBSim's raw readings: ECEF position (ft), NED velocity (ft/s),
-    (roll, pitch, heading) and height above ground (ft). False, with nothing changed, when the
-    readings are not finite (the flight model has broken down)."""
-    x, y, z = venue_position(p, ecef_ft[0], ecef_ft[1], ecef_ft[2])
+def _step(w, path, legs, ex, ey, ez, vn, ve, vd, phi, theta, psi, agl_ft, time_s) -> bool:
+    c, p, m, out = w[W_C:W_P], w[W_P:W_M], w[W_M:W_OUT], w[W_OUT:N_W]
+    x, y, z = venue_position(p, ex, ey, ez)
     m[M_X], m[M_Y], m[M_Z] = x, y, z
-    m[M_VX] = ned_fps[1] * M_PER_FT
-    m[M_VY] = ned_fps[0] * M_PER_FT
-    m[M_VZ] = -ned_fps[2] * M_PER_FT
-    m[M_PHI], m[M_THETA], m[M_PSI] = attitude_rad[0], attitude_rad[1], attitude_rad[2]
+    m[M_VX] = ve * M_PER_FT
+    m[M_VY] = vn * M_PER_FT
+    m[M_VZ] = -vd * M_PER_FT
+    m[M_PHI], m[M_THETA], m[M_PSI] = phi, theta, psi
     m[M_AGL] = agl_ft * M_PER_FT
     m[M_TIME] = time_s
     for k in range(M_AGL):
@@ -559,3 +571,19 @@ def step_from_jsbsim(
             return False
     control_step(c, p, m, path, legs, out)
     return True
+
+
+@njit(cache=True)
+def step_following(w, path, legs, ex, ey, ez, vn, ve, vd, phi, theta, psi, agl_ft, t) -> bool:
+    """One control period on the buffer ``w`` from JSBSim's raw readings: ECEF position (ft),
+    NED velocity (ft/s), roll, pitch, heading (rad), height above ground (ft), the time; the
+    waypoint path and its legs as :func:`follow_target` takes them. False, with nothing
+    changed, when the readings are not finite (the flight model has broken down)."""
+    return _step(w, path, legs, ex, ey, ez, vn, ve, vd, phi, theta, psi, agl_ft, t)
+
+
+@njit(cache=True)
+def step_holding(w, ex, ey, ez, vn, ve, vd, phi, theta, psi, agl_ft, t) -> bool:
+    """:func:`step_following` in the modes without waypoints (one array less to pass)."""
+    none = np.zeros((1, 4))
+    return _step(w, none, none[:0, :3], ex, ey, ez, vn, ve, vd, phi, theta, psi, agl_ft, t)

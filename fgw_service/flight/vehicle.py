@@ -42,6 +42,7 @@ __all__ = [
 _AIRFRAME = airframe()
 _THRUST_PROPS = tuple(f"fcs/fgw/{r}-thrust-n" for r in _AIRFRAME.rotors)
 _VELOCITY = ctl.CODE[Mode.VELOCITY]
+_FOLLOW = ctl.CODE[Mode.FOLLOW]
 # A vehicle the controller finds at rest for this many control periods in a row, with its body
 # rates within _REST_RPS, stops integrating until its next command (Multirotor, rest_skipping).
 _REST_PERIODS = 80
@@ -242,6 +243,8 @@ class Multirotor:
         self.limits = self._limits  # derived caps (see the setter)
         self._fdm = new_fdm(self._dt_sim)
         self._run = self._fdm.run
+        # the controller's buffer: its state, parameters, measurement and output are views
+        self._w, self._c, self._p, self._m, self._out = ctl.buffer()
         # JSBSim's properties the loop reads and writes, as nodes (no path lookup per access)
         node = self._fdm.get_property_manager().get_node
         self._ecef = tuple(node(f"position/ecef-{a}-ft", False).get_double_value for a in "xyz")
@@ -350,9 +353,7 @@ class Multirotor:
         self._ctrl_countdown = 0
         # the controller's state, the measurement and output it exchanges with the vehicle,
         # the waypoint path (t_s, x, y, z) and its legs' profiles
-        self._c = ctl.new_state(x, y, z, Mode.POSITION if airborne else Mode.LANDED)
-        self._m = np.zeros(ctl.N_MEASURED)
-        self._out = np.zeros(ctl.N_OUT)
+        self._c[:] = ctl.new_state(x, y, z, Mode.POSITION if airborne else Mode.LANDED)
         self._path = np.zeros((1, 4))
         self._legs = np.zeros((0, 3))
         self._vel_cmd_time_s = 0.0
@@ -453,9 +454,9 @@ class Multirotor:
             self._gravity_mps2,
             self.home,
         )
-        if hasattr(self, "_p"):  # the venue frame's anchor stays (see reset)
-            p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3] = self._p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3]
-        self._p = p
+        # the venue frame's anchor stays (set by reset)
+        p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3] = self._p[ctl.P_ORIGIN : ctl.P_ORIGIN + 3]
+        self._p[:] = p
 
     def set_heading_target(self, heading_deg: float) -> None:
         """Turn to and hold ``heading_deg`` (clockwise from north) at the yaw-rate limit."""
@@ -537,7 +538,7 @@ class Multirotor:
             raise CommandRefused(f"{self.name}: cannot take off: already flying")
         x, y, z = self._read_position()
         _, _, alt = self._bounds.apply(x, y, alt, "alt_m")
-        self._c = ctl.new_state(x, y, z, Mode.TAKEOFF)
+        self._c[:] = ctl.new_state(x, y, z, Mode.TAKEOFF)
         self._set_target(x, y, alt, Mode.TAKEOFF)
         self._landed = False
 
@@ -725,19 +726,17 @@ class Multirotor:
         vn, ve, vd = self._ned
         phi, theta, psi = self._attitude
         out = self._out
-        if not ctl.step_from_jsbsim(
-            self._c,
-            self._p,
-            self._m,
-            self._path,
-            self._legs,
-            out,
-            (ex(), ey(), ez()),
-            (vn(), ve(), vd()),
-            (phi(), theta(), psi()),
-            self._agl(),
-            self._time_s,
-        ):
+        if self._c[ctl.MODE] == _FOLLOW:
+            ok = ctl.step_following(
+                self._w, self._path, self._legs, ex(), ey(), ez(), vn(), ve(), vd(), phi(),
+                theta(), psi(), self._agl(), self._time_s
+            )  # fmt: skip
+        else:
+            ok = ctl.step_holding(
+                self._w, ex(), ey(), ez(), vn(), ve(), vd(), phi(), theta(), psi(), self._agl(),
+                self._time_s
+            )  # fmt: skip
+        if not ok:
             s = self._fdm
             raise FlightModelError(
                 f"{self.name}: JSBSim's state is no longer finite at t = {self._time_s:.3f} s "
@@ -786,7 +785,7 @@ class Multirotor:
         for _ in range(int(0.5 * self.sim_rate_hz)):
             self._run()
         x, y, z = self._read_position()
-        self._c = ctl.new_state(x, y, z, Mode.LANDED)
+        self._c[:] = ctl.new_state(x, y, z, Mode.LANDED)
 
     # ------------------------------------------------------------------ state
 
