@@ -21,6 +21,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 #: set in the subprocess: the package tree the benchmark measures
 TREE_ENV = "FGW_BENCHMARK_TREE"
+#: the git repository the revisions come from (default: this checkout)
+GIT_ENV = "FGW_BENCHMARK_GIT"
 
 
 def use_tree() -> None:
@@ -34,7 +36,7 @@ def export(rev: str) -> Path:
     out = Path(tempfile.mkdtemp(prefix=f"fgw-baseline-{rev[:12]}-"))
     atexit.register(shutil.rmtree, out, True)
     archive = subprocess.run(
-        ["git", "-C", str(REPO), "archive", rev, "fgw_service", "configs"],
+        ["git", "-C", os.environ.get(GIT_ENV, str(REPO)), "archive", rev, "fgw_service", "configs"],
         check=True,
         capture_output=True,
     ).stdout

@@ -205,13 +205,13 @@ class World:
     @property
     def time_s(self) -> float:
         """Simulation time."""
-        return self.fgw.state.time_s
+        return self.fgw.time_s
 
     def positions_m(self) -> dict[str, np.ndarray]:
         """Every node's current position, venue ENU metres."""
         out = {self.topology.backhaul.name: self.topology.backhaul_m.copy()}
         for node, vehicle in zip(self.uavs, self.vehicles, strict=True):
-            out[node.name] = np.asarray(vehicle.state.position_m, dtype=float).copy()
+            out[node.name] = np.array(vehicle.position_m(), dtype=float)
         return out
 
     def set_fgw_target(self, xy_m: tuple[float, float]) -> None:

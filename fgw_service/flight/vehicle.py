@@ -499,8 +499,15 @@ class Multirotor:
         return self._resting
 
     def _set_target(self, x: float, y: float, z: float, mode: Mode) -> None:
-        """Fly to (x, y, z) and stop there."""
+        """Fly to (x, y, z) and stop there. The target held already is no new command (nothing
+        would change): a vehicle settling on it, or resting on it, goes on doing so."""
         c = self._c
+        if (
+            c[ctl.MODE] == ctl.CODE[mode]
+            and (c[ctl.TARGET], c[ctl.TARGET + 1], c[ctl.TARGET + 2]) == (x, y, z)
+            and not c[ctl.TARGET_V : ctl.TARGET_V + 3].any()
+        ):
+            return
         c[ctl.TARGET], c[ctl.TARGET + 1], c[ctl.TARGET + 2] = x, y, z
         c[ctl.TARGET_V] = c[ctl.TARGET_V + 1] = c[ctl.TARGET_V + 2] = 0.0
         self._set_mode(mode)

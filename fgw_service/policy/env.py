@@ -124,7 +124,7 @@ class PositioningEnv(gym.Env):
         else:
             self.world.reset(seed=world_seed, fgw_start_m=start)
         self._steps = 0
-        fgw_xy = np.asarray(self.world.fgw.state.position_m[:2], dtype=float)
+        fgw_xy = np.array(self.world.fgw.position_m()[:2], dtype=float)
         self._fgw_xy = fgw_xy.copy()
         self.shim.reset(fgw_xy)
         obs, raw = self._observe(self.world.positions_m(), [0.0] * len(self.topology.links))
@@ -136,7 +136,7 @@ class PositioningEnv(gym.Env):
         if not self.action_space.contains(int(action)):
             raise ValueError(f"action must be in 0..{len(Action) - 1}, got {action!r}")
         s = self.scenario
-        move = self.shim.apply(int(action), self.world.fgw.state.position_m[:2])
+        move = self.shim.apply(int(action), np.array(self.world.fgw.position_m()[:2]))
         self.world.set_fgw_target(move.setpoint_m)
         result = self.world.advance(s.episode.decision_interval_s)
         self._steps += 1

@@ -35,6 +35,8 @@ def test_a_hovering_vehicle_rests_and_matches_integration() -> None:
     s, f = resting.state, flown.state
     assert np.abs(s.velocity_mps - f.velocity_mps).max() <= _REST_TOLERANCE_M
     assert abs(s.altitude_agl_m - f.altitude_agl_m) <= _REST_TOLERANCE_M
+    resting.set_position_target((500.0, 500.0, 40.0))  # the target it holds: still at rest
+    assert resting.resting
     # the next command wakes it, and it flies the move as the integrated vehicle does
     for v in (resting, flown):
         v.set_position_target((525.0, 490.0, 45.0))
