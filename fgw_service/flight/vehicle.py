@@ -47,6 +47,9 @@ _FOLLOW = ctl.CODE[Mode.FOLLOW]
 # rates within _REST_RPS, stops integrating until its next command (Multirotor, rest_skipping).
 _REST_PERIODS = 80
 _REST_RPS = 1e-6
+# rounds of trimming an airborne start (read, trim, spin the rotors 0.3 s to it): one leaves
+# less than 3e-7 m of start transient (docs/flight.md, "Speed")
+_TRIM_ROUNDS = 1
 
 
 class CommandRefused(RuntimeError):
@@ -399,7 +402,7 @@ class Multirotor:
         fdm = self._fdm
         mass = _AIRFRAME.mass_kg
         grav = self._gravity_mps2
-        for _ in range(3):  # the rotors converge on the trimmed thrust in a few rounds
+        for _ in range(_TRIM_ROUNDS):  # the rotors converge on the trimmed thrust
             thrust = sum(fdm[prop] for prop in _THRUST_PROPS)
             fwd = fdm["accelerations/udot-ft_sec2"] * M_PER_FT
             rgt = fdm["accelerations/vdot-ft_sec2"] * M_PER_FT
