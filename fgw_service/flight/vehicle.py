@@ -42,6 +42,11 @@ __all__ = [
 _AIRFRAME = airframe()
 _THRUST_PROPS = tuple(f"fcs/fgw/{r}-thrust-n" for r in _AIRFRAME.rotors)
 _VELOCITY = ctl.CODE[Mode.VELOCITY]
+# Multirotor._control unpacks the controller's output in its slots' order
+if (ctl.O_ROLL, ctl.O_PITCH, ctl.O_THRUST, ctl.O_RESULT, ctl.O_REST, ctl.O_WAKE_S) != tuple(
+    range(ctl.N_OUT)
+):
+    raise ImportError("the controller's output slots are not in the order _control reads")
 _FOLLOW = ctl.CODE[Mode.FOLLOW]
 # A vehicle the controller finds at rest for this many control periods in a row, with its body
 # rates within _REST_RPS, stops integrating until its next command (Multirotor, rest_skipping).
@@ -360,6 +365,7 @@ class Multirotor:
         self._path = np.zeros((1, 4))
         self._legs = np.zeros((0, 3))
         self._vel_cmd_time_s = 0.0
+        self._may_rest = self.rest_skipping and not self.wind.enabled
         self._wake()
         if airborne:
             self._armed = True
@@ -727,16 +733,17 @@ class Multirotor:
     def _control(self) -> None:
         """One control period: read the true state, run the position controller on it and
         command JSBSim's attitude loops (or stop the motors once landed)."""
+        mode = self._c[ctl.MODE]
         if (
-            self._c[ctl.MODE] == _VELOCITY
+            mode == _VELOCITY
             and self._time_s - self._vel_cmd_time_s > self._limits.velocity_timeout_s
         ):
             self._stop_at_stopping_point()
+            mode = self._c[ctl.MODE]
         ex, ey, ez = self._ecef
         vn, ve, vd = self._ned
         phi, theta, psi = self._attitude
-        out = self._out
-        if self._c[ctl.MODE] == _FOLLOW:
+        if mode == _FOLLOW:
             ok = ctl.step_following(
                 self._w, self._path, self._legs, ex(), ey(), ez(), vn(), ve(), vd(), phi(),
                 theta(), psi(), self._agl(), self._time_s
@@ -753,18 +760,19 @@ class Multirotor:
                 f"(position {self._read_position()}; velocity "
                 f"{s['velocities/v-north-fps']}, {s['velocities/v-east-fps']} ft/s N, E)"
             )
-        if out[ctl.O_RESULT] == ctl.TOUCHED_DOWN:
+        roll, pitch, thrust, result, rest, wake_s = self._out.tolist()
+        if result == ctl.TOUCHED_DOWN:
             self._touch_down()
             return
-        self._set_roll(out[ctl.O_ROLL])
-        self._set_pitch(out[ctl.O_PITCH])
+        self._set_roll(roll)
+        self._set_pitch(pitch)
         self._set_heading(self._heading_rad)
-        self._set_thrust(out[ctl.O_THRUST])
-        if out[ctl.O_REST] and self.rest_skipping and not self.wind.enabled:
+        self._set_thrust(thrust)
+        if rest and self._may_rest:
             self._rest_periods += 1
             if self._rest_periods >= _REST_PERIODS and self._rates_at_rest():
                 self._resting = True
-                self._wake_s = out[ctl.O_WAKE_S]
+                self._wake_s = wake_s
         else:
             self._rest_periods = 0
 
