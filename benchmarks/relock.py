@@ -1,0 +1,111 @@
+"""The steady-state figures of issue 14: every method on the paper scenarios, seeds 0-11, both
+horizons, and where the closed-loop controller's remaining gap to the fresh oracle goes.
+
+    python benchmarks/relock.py --out DIR            # evaluates (about 15 min on one core)
+    python benchmarks/relock.py --out DIR --reuse    # re-reads DIR/<scenario>/metrics.json
+
+Each scenario is ``fgw-service evaluate configs/NAME.yaml --episodes 12 --length-s steady
+--no-flown-oracle --out DIR/NAME``. It prints, per scenario and horizon, each method's mean
+share of the fresh oracle (and its worst seed), and for ``relock`` at steady state the gap
+split by how each run ended:
+
+* **locked**: the run's weakest balanced node ends below 90 % of the oracle (a link a rate
+  low that the dips did not free, or a dip still under way at the end);
+* **placement**: runs at 90 % or more, short of 100 % by the cell (the settled curves' best cell
+  for the flown positions is not exactly the oracle's) and by Minstrel-HT's sampling.
+
+The split is drawn to ``DIR/relock_gap.png`` (docs/figures/relock_gap.png is this figure).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ("asymmetric", "moving_fap", "two_faps")
+SEEDS = 12
+#: a run below this share of the fresh oracle ended with its weakest link locked
+LOCKED_BELOW = 0.9
+
+
+def evaluate(name: str, out: Path) -> dict:
+    target = out / name
+    cmd = [sys.executable, "-m", "fgw_service", "evaluate", str(ROOT / "configs" / f"{name}.yaml"),
+           "--episodes", str(SEEDS), "--length-s", "steady", "--no-flown-oracle", "--quiet",
+           "--out", str(target)]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return json.loads((target / "metrics.json").read_text())
+
+
+def gap_split(shares: list[float]) -> tuple[float, float]:
+    """(locked, placement): the mean gap to the oracle carried by each kind of run."""
+    s = np.asarray(shares, float)
+    gap = np.clip(1.0 - s, 0.0, None)
+    locked = float(np.sum(gap[s < LOCKED_BELOW]) / len(s))
+    return locked, float(np.sum(gap[s >= LOCKED_BELOW]) / len(s))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True, type=Path, help="output directory")
+    ap.add_argument("--reuse", action="store_true", help="re-read existing metrics.json files")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    splits = {}
+    for name in SCENARIOS:
+        path = args.out / name / "metrics.json"
+        m = json.loads(path.read_text()) if args.reuse and path.exists() else evaluate(name, args.out)
+        oracle = m["oracle"]["min_throughput_mbps"]
+        print(f"{name}: fresh oracle {oracle:.2f} Mbit/s, seeds {m['seeds'][0]}-{m['seeds'][-1]}, "
+              f"{m['length_s']:g} s episodes")
+        for h, end in m["horizons"].items():
+            cells = []
+            for method, summary in m["summary"].items():
+                v = summary["horizons"][h]
+                cells.append(f"{method} {v['fraction_of_oracle']:.1%} "
+                             f"(worst {v['worst_fraction_of_oracle']:.1%})")
+            print(f"  {h:>6} (t = {end:g} s): " + ", ".join(cells))
+        shares = [r["horizons"]["steady"]["fraction_of_oracle"] for r in m["runs"]["relock"]]
+        locked, placement = gap_split(shares)
+        splits[name] = (locked, placement, float(np.mean(shares)))
+        print(f"  relock's steady-state gap {1 - np.mean(shares):.1%}: locked runs {locked:.1%} "
+              f"({sum(s < LOCKED_BELOW for s in shares)} of {len(shares)}), "
+              f"placement {placement:.1%}")
+    _figure(args.out / "relock_gap.png", splits)
+    print(f"wrote {args.out / 'relock_gap.png'}")
+    return 0
+
+
+def _figure(path: Path, splits: dict[str, tuple[float, float, float]]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(splits)
+    locked = np.array([splits[n][0] for n in names]) * 100
+    placement = np.array([splits[n][1] for n in names]) * 100
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    ax.bar(names, locked, color="#c0392b", label="runs ending locked (< 90 % of the oracle)")
+    ax.bar(names, placement, bottom=locked, color="#7f8c8d",
+           label="runs at >= 90 %: cell and sampling")
+    for i, n in enumerate(names):
+        ax.text(i, locked[i] + placement[i] + 0.3, f"{splits[n][2]:.1%} reached", ha="center",
+                fontsize=9)
+    ax.set_ylabel("gap to the fresh oracle (points)")
+    ax.set_title("relock, steady state, seeds 0-11: where the gap goes")
+    ax.set_ylim(0, max(10.0, float((locked + placement).max()) * 1.3))
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
