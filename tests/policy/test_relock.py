@@ -207,3 +207,23 @@ def test_after_a_dip_knocked_another_link_down_the_next_ones_spare_it():
         assert np.hypot(x - own[0], y - own[1]) <= 350  # and it still climbs a band
     deep = dips[1 + RelockSettings().escalate_after]  # both failed here: escalate
     assert np.hypot(*np.subtract(deep["dip_m"], peers[deep["link"]])) <= 250
+
+
+def test_links_get_more_patience_when_a_fap_arrives_by_its_own_flight():
+    """Every peer resting from the start: a link is first judged ``patience_s`` after it can
+    be; with a FAP that comes to rest by its own flight, ``arrived_patience_s`` after."""
+    firsts = {}
+    for kind, waypoints in (("static", None), ("flying", [{"t_s": 5.0,
+                                                          "position_m": [1000.0, 500.0]}])):
+        s = two_link()
+        if waypoints:
+            data = s.model_dump(mode="json", exclude_none=True)
+            data["nodes"][2]["waypoints"] = waypoints
+            s = parse_scenario(data, source="t.yaml")
+        ctrl = controller(s, patience_s=12.0, arrived_patience_s=40.0)
+        Flight(ctrl).run(80, settled(ctrl))
+        judged = [e for e in ctrl.events if e["event"] == "judge"]
+        firsts[kind] = [min(e["t_s"] for e in judged if i in e["judged"]) for i in (0, 1)]
+    assert all(12.0 <= t < 25.0 for t in firsts["static"])
+    backhaul, fap = firsts["flying"]
+    assert 40.0 <= backhaul < 55.0 and fap >= 5.0 + 40.0  # the FAP rests from t = 5 s
