@@ -264,3 +264,41 @@ def test_late_or_duplicated_datagrams_never_undo_newer_state(tmp_path):
     for msg in _packets((pos(60000, 20.0), 40), (pos(1000, 0.5), 2)):
         link._apply(msg)
     assert link.state.clock_restarts == 1 and link.state.time_boot_s == 1.0
+
+
+def test_a_reboot_quicker_than_the_flight_is_seen_by_the_boot_epoch(tmp_path):
+    """An autopilot whose new clock has already passed the old one cannot be told by the
+    clock alone: SYSTEM_TIME's boot epoch (wall time minus boot time) moves, and says so."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    fgw.state.boot_epoch_s = 1.8e9
+    _drive(svc, [fgw, fap], clock, 4.0)
+    fgw.state.boot_epoch_s = 1.8e9 + 0.5  # jitter: no reboot
+    _drive(svc, [fgw, fap], clock, 2.0)
+    assert not _events(tmp_path, "discontinuity")
+    fgw.t_boot += 30.0  # the new boot's clock is ahead of the old one's
+    fgw.state.boot_epoch_s = 1.8e9 + 40.0
+    _drive(svc, [fgw, fap], clock, 2.0)
+    (disc,) = _events(tmp_path, "discontinuity")
+    assert disc["kinds"] == ["clock"]
+    assert "rebooted" in disc["detail"] and "+39.5 s" in disc["detail"]
+
+
+def test_a_gap_without_decisions_breaks_the_lines_too(tmp_path):
+    """A hold through a loss (or a pilot's flight) leaves a gap: no line drawn across it."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    svc.record_start()
+    _drive(svc, [fgw, fap], clock, 5.0)
+    n = svc.decisions
+    fap.silent = True
+    _drive(svc, [fgw, fap], clock, 4.0)
+    fap.silent = False
+    _drive(svc, [fgw, fap], clock, 5.0)
+    svc._shutdown("test over")
+    svc.record.close()
+    flight = load_flight(tmp_path)
+    segments = report.decision_segments(flight)
+    assert segments[:n] == [0] * n and sorted(set(segments)) == [0, 1]
+    k = segments.index(1)
+    t = [d["t_s"] for d in flight["decisions"]]
+    assert t[k] - t[k - 1] > 2.0 and np.all(np.diff(t[:k]) <= 1.0 + 1e-9)
+    assert len(segments) - k >= 3
