@@ -60,7 +60,8 @@ def main() -> int:
     splits = {}
     for name in SCENARIOS:
         path = args.out / name / "metrics.json"
-        m = json.loads(path.read_text()) if args.reuse and path.exists() else evaluate(name, args.out)
+        reuse = args.reuse and path.exists()
+        m = json.loads(path.read_text()) if reuse else evaluate(name, args.out)
         oracle = m["oracle"]["min_throughput_mbps"]
         print(f"{name}: fresh oracle {oracle:.2f} Mbit/s, seeds {m['seeds'][0]}-{m['seeds'][-1]}, "
               f"{m['length_s']:g} s episodes")
