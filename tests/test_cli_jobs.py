@@ -61,9 +61,7 @@ def test_evaluate_shows_a_progress_bar_and_plain_words(tmp_path, monkeypatch, ca
     assert "2/2" in captured.err and "episodes" in captured.err  # tqdm's count
     assert "100%" in captured.err and "<00:00" in captured.err  # its share and time left
     assert "after never" not in captured.out
-    assert "never reached 90 % of oracle" in captured.out or "reached 90 % of oracle after" in (
-        captured.out
-    )
+    assert "90 % of oracle never reached" in captured.out or "reached after" in captured.out
     assert main([*args, "--out", str(out), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
 
@@ -115,3 +113,33 @@ def test_sweep_names_its_files_shows_progress_and_draws_against_position(
     assert len(drawn) == 2
     for x, xlabel in drawn:
         assert x[0] == 25.0 and x[-1] == 975.0 and "position" in xlabel and "time" not in xlabel
+
+
+def test_evaluate_needs_a_config_or_a_suite_said_in_one_line(tmp_path, capsys) -> None:
+    assert main(["evaluate", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "fgw-service evaluate: error: give a scenario CONFIG or --suite DIR\n"
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    assert main(["evaluate", cfg, "--suite", "heldout", "--out", str(tmp_path)]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_a_suite_evaluation_shows_a_progress_bar(tmp_path, monkeypatch, capsys) -> None:
+    from fgw_service.policy import suite as suite_module
+
+    files = []
+    for k in range(3):
+        files.append(tmp_path / "suite" / f"s{k}.yaml")
+        files[-1].parent.mkdir(exist_ok=True)
+        files[-1].write_text((CONFIGS / "asymmetric.yaml").read_text(encoding="utf-8"))
+
+    def fake(paths, out, seeds, progress=None, **_kw):
+        for k, path in enumerate(paths, start=1):
+            progress(path.stem, k, len(paths))
+        return {"summary": {}}
+
+    monkeypatch.setattr(suite_module, "evaluate_suite", fake)
+    args = ["evaluate", "--suite", str(tmp_path / "suite"), "--out", str(tmp_path / "out")]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "3/3" in err and "100%" in err and "s2" in err
