@@ -523,8 +523,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        if isinstance(getattr(args, "out", None), str):
-            out_dir(args.out)  # every --out is made, or refused in one line, before any work
+        # every output directory is made, or refused in one line, before any work: --out, or
+        # what a subcommand names in its ``output_dirs`` default (run's --log)
+        for dest, flag in getattr(args, "output_dirs", {"out": "--out"}).items():
+            if isinstance(getattr(args, dest, None), str):
+                out_dir(getattr(args, dest), flag)
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
         if os.environ.get("FGW_DEBUG"):

@@ -106,7 +106,7 @@ def test_help_has_no_restructuredtext_markup(capsys) -> None:
 
 
 # --- an --out that cannot be made: one line, exit 2, before any work ---------------------------
-@pytest.mark.parametrize("command", ["sweep", "train", "evaluate", "report"])
+@pytest.mark.parametrize("command", ["sweep", "train", "evaluate", "report", "run"])
 @pytest.mark.parametrize("where", ["under a file", "in /proc"])
 def test_an_out_that_cannot_be_created_is_one_line(command, where, tmp_path, capsys) -> None:
     afile = tmp_path / "afile"
@@ -117,10 +117,12 @@ def test_an_out_that_cannot_be_created_is_one_line(command, where, tmp_path, cap
         "train": str(CONFIGS / "asymmetric.yaml"),
         "evaluate": str(CONFIGS / "asymmetric.yaml"),
         "report": str(tmp_path / "flight.jsonl"),
+        "run": str(CONFIGS / "asymmetric.yaml"),
     }[command]
-    assert main([command, first, "--out", out]) == 2
+    flag = "--log" if command == "run" else "--out"  # run's output directory is its record's
+    assert main([command, first, flag, out]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert err.startswith(f"fgw-service {command}: error: --out {out}: cannot create"), err
+    assert err.startswith(f"fgw-service {command}: error: {flag} {out}: cannot create"), err
     if where == "under a file":
         assert f"{afile} is a file" in err

@@ -161,7 +161,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--quiet", action="store_true", help="no live view, only alerts")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
-    p.set_defaults(func=_cmd_run)
+    p.set_defaults(func=_cmd_run, output_dirs={"log": "--log"})
 
     p = sub.add_parser(
         "report",
