@@ -296,9 +296,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     which = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
     print(
         f"{which}, episodes of {metrics['length_s']:g} s; last-20 s minimum "
-        "throughput at each horizon: " + ", ".join(
-            f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items()
-        )
+        "throughput at each horizon: "
+        + ", ".join(f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items())
     )
     for method, m in metrics["summary"].items():
         t90 = m["seconds_to_90pct_oracle"]
@@ -351,8 +350,9 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
             f"{m} {v['mean_fraction_of_oracle']:.1%} (worst {v['worst_fraction_of_oracle']:.1%})"
             for m, v in agg.items()
         ]
-        print(f"{h}: mean share of the fresh oracle over {len(files)} scenarios: "
-              + ", ".join(parts))
+        print(
+            f"{h}: mean share of the fresh oracle over {len(files)} scenarios: " + ", ".join(parts)
+        )
     out = Path(args.out)
     print(f"wrote {out / 'suite.json'}, {out / 'suite.md'} and {out / 'scenarios'}/*/metrics.json")
     return 0
@@ -383,10 +383,15 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="comma-separated methods among policy, equal_snr, midpoint, centroid, relock "
         "(default: the policy when there is one, every applicable baseline, relock)",
     )
-    p.add_argument("--episodes", type=positive_int, default=1,
-                   help="episodes (seeds) per method")
-    p.add_argument("--first-seed", "--seed", dest="first_seed", type=non_negative_int,
-                   default=0, help="first evaluation seed")
+    p.add_argument("--episodes", type=positive_int, default=1, help="episodes (seeds) per method")
+    p.add_argument(
+        "--first-seed",
+        "--seed",
+        dest="first_seed",
+        type=non_negative_int,
+        default=0,
+        help="first evaluation seed",
+    )
     p.add_argument(
         "--length-s",
         type=_length,
@@ -450,6 +455,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
             binary=args.ns3,
             methods=args.method,
             seeds=args.seeds,
+            model_runs=args.model_runs,
             progress=say,
         )
     except Ns3NotInstalled as exc:
@@ -493,6 +499,12 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
     p.add_argument("dir", metavar="DIR", help="an evaluate output directory")
     p.add_argument("--runs", type=positive_int, default=5, help="ns-3 runs per flight")
     p.add_argument("--jobs", type=positive_int, default=1, help="ns-3 processes at a time")
+    p.add_argument(
+        "--model-runs",
+        type=positive_int,
+        default=20,
+        help="the radio model's replays of each flight (fresh link seeds)",
+    )
     p.add_argument("--method", action="append", help="replay only this method (repeatable)")
     p.add_argument("--seeds", type=_seed_list, help="replay only these seeds: 0-5 or 0,3,7")
     p.add_argument(
@@ -595,8 +607,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
-        if isinstance(getattr(args, "out", None), str):
-            out_dir(args.out)  # every --out is made, or refused in one line, before any work
+        # every output directory is made, or refused in one line, before any work: --out, or
+        # what a subcommand names in its ``output_dirs`` default (run's --log)
+        for dest, flag in getattr(args, "output_dirs", {"out": "--out"}).items():
+            if isinstance(getattr(args, dest, None), str):
+                out_dir(getattr(args, dest), flag)
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
         if os.environ.get("FGW_DEBUG"):
