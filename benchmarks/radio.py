@@ -10,8 +10,13 @@ sampled every 0.1 s), and reports link-seconds per wall-second. Also measured:
   (``tools/ns3/build/ns3-reference --mode=speed``) is run in this same run; otherwise the
   figure committed in ``tests/data/ns3/speed.txt`` (if present) is shown, labelled as such.
 
-Usage: ``python benchmarks/radio.py [--seconds 200] [--cold] [--ns3]``. The last line printed
-is one JSON object with every figure.
+With ``--baseline REV`` the same links are also run by the radio model of git revision ``REV``
+(checked out with ``git worktree`` into a temporary directory), alternating between the two
+trees in fresh processes (best of ``--rounds``), and the speed ratio of this tree to ``REV`` is
+printed: a change to the model's code is judged against the code before it, in one run.
+
+Usage: ``python benchmarks/radio.py [--seconds 200] [--cold] [--ns3] [--baseline REV]``. The
+last line printed is one JSON object with every figure.
 """
 
 from __future__ import annotations
@@ -30,9 +35,6 @@ sys.path.insert(0, str(REPO))
 
 import numpy as np  # noqa: E402
 
-from fgw_service.radio import Link, LinkParams  # noqa: E402
-
-PARAMS = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9, min_rssi_dbm=None)
 RANGES_M = {"short (50 m, MCS 7)": 50.0, "middle (300 m)": 300.0, "long (800 m)": 800.0}
 
 _FIRST_CALL = """
@@ -47,7 +49,10 @@ print(time.perf_counter() - t)
 
 def link_seconds_per_second(distance_m: float, seconds: int) -> tuple[float, float]:
     """(link-seconds per wall-second, mean throughput) of one busy link at ``distance_m``."""
-    link = Link(PARAMS, rate_manager="minstrel-ht", error_model="table", seed=1,
+    from fgw_service.radio import Link, LinkParams
+
+    params = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9, min_rssi_dbm=None)
+    link = Link(params, rate_manager="minstrel-ht", error_model="table", seed=1,
                 offered_load_mbps=70.0, packet_bytes=1400)
     dist = np.full(10, distance_m)
     link.advance(dist, 0.1)  # warm: compile/load and settle
@@ -94,13 +99,57 @@ def ns3_speed(run: bool) -> tuple[dict[str, float] | None, str]:
     return (figures or None), source
 
 
+def measure_tree(tree: Path, seconds: int) -> dict[str, float]:
+    """Link-seconds per wall-second per range, measured by the model of ``tree`` in a fresh
+    process (``--measure-only``), so that two trees never share one interpreter."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--measure-only",
+                          "--tree", str(tree), "--seconds", str(seconds)], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def against_baseline(rev: str, seconds: int, rounds: int) -> dict[str, dict[str, float]]:
+    """Best-of-``rounds`` speed per range of this tree and of revision ``rev``, alternating."""
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(tmp) / "baseline"
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(base), rev],
+                       check=True, capture_output=True, text=True)
+        try:
+            best: dict[str, dict[str, float]] = {"this": {}, "baseline": {}}
+            for _ in range(rounds):
+                for label, tree in (("baseline", base), ("this", REPO)):
+                    for name, rate in measure_tree(tree, seconds).items():
+                        best[label][name] = max(best[label].get(name, 0.0), rate)
+        finally:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(base)],
+                           check=False, capture_output=True)
+    return best
+
+
 def main() -> int:
     """Print the speed table; last line one JSON object."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=int, default=200, help="link-seconds per range")
     ap.add_argument("--cold", action="store_true", help="also time a compile from empty cache")
     ap.add_argument("--ns3", action="store_true", help="run ns-3's speed mode in this run")
+    ap.add_argument("--baseline", metavar="REV",
+                    help="also run the model of git revision REV and print the speed ratio")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="alternations of the two trees with --baseline (best of)")
+    ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--tree", type=Path, default=REPO, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.measure_only:
+        sys.path.insert(0, str(args.tree))
+        import fgw_service
+
+        if not Path(fgw_service.__file__).resolve().is_relative_to(args.tree.resolve()):
+            raise SystemExit(f"--tree {args.tree}: imported {fgw_service.__file__} instead")
+        rates = {name: link_seconds_per_second(dist, args.seconds)[0]
+                 for name, dist in RANGES_M.items()}
+        print(json.dumps(rates))
+        return 0
 
     rows = {}
     for name, dist in RANGES_M.items():
@@ -127,6 +176,14 @@ def main() -> int:
     if cold is not None:
         print(f"first call with an empty numba cache (compile): {cold:.2f} s")
         fig["cold_compile_s"] = round(cold, 3)
+    if args.baseline:
+        best = against_baseline(args.baseline, args.seconds, args.rounds)
+        print(f"against {args.baseline} (best of {args.rounds}, alternating fresh processes):")
+        fig["baseline"] = args.baseline
+        for name in RANGES_M:
+            this, base = best["this"][name], best["baseline"][name]
+            print(f"{name:24s} {this:10.0f} vs {base:10.0f} link-s/wall-s: {this / base:6.3f}x")
+            fig[f"{name.split(' ')[0]}_vs_baseline"] = round(this / base, 3)
     print(f"ns-3 figure: {ns3_source}")
     if ns3:
         fig["ns3_link_s_per_s"] = ns3

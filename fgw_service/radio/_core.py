@@ -1,9 +1,14 @@
 """The TXOP loop of one link and ns-3's Minstrel-HT, compiled with numba.
 
-This module is private: ``link.Link`` prepares the arrays and calls :func:`run_link`. It is
-written against numba's nopython subset (flat numpy arrays, scalar helpers) because the training
-environment needs thousands of link-seconds per wall-second and the per-TXOP logic (rate
-control, aggregation, per-MPDU losses, backoff) does not vectorise.
+This module is private: ``link.Link`` builds the state with :func:`minstrel_state`,
+:func:`mac_state` and the record types below, and calls :func:`run_link`. It is written against
+numba's nopython subset because the training environment needs thousands of link-seconds per
+wall-second and the per-TXOP logic (rate control, aggregation, per-MPDU losses, backoff) does not
+vectorise. Every piece of state has a name: scalar settings and counters are one-record
+structured arrays (``cfg[0].slot_s``), per-rate and per-group state are arrays of records
+(``rates[idx].ewma_prob``), and the arrays that travel together are named tuples
+(:class:`Channel`, :class:`RateTable`, :class:`Mac`, :class:`Minstrel`). numba compiles a
+record field as a fixed offset, so the names cost nothing at run time.
 
 Randomness: the kernel never draws numbers itself. It consumes a block of uniform numbers in
 [0, 1) produced by the caller's seeded ``numpy.random.Generator``, and returns early when fewer
@@ -28,117 +33,253 @@ rate (WifiMac::NotifyRsmOfExpiredMpdu, BlockAckManager::HandleInFlightMpdu).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 #: Uniform numbers the kernel keeps in reserve (one TXOP uses at most 64 + 5).
 RNG_RESERVE = 80
 
-# Manager kinds.
+# Manager kinds (``MAC_CFG.manager``).
 MGR_MINSTREL = 0
 MGR_IDEAL = 1
 MGR_CONSTANT = 2
 
-# Minstrel integer station state (index into ``mi``).
-MAX_TP = 0
-MAX_TP2 = 1
-MAX_PROB = 2
-TXRATE = 3
-LONG_RETRY = 4
-IS_SAMPLING = 5
-SAMPLE_RATE = 6
-SAMPLE_WAIT = 7
-SAMPLE_TRIES = 8
-SAMPLE_COUNT = 9
-NUM_SAMPLES_SLOW = 10
-AVG_AMPDU_LEN = 11
-AMPDU_LEN = 12
-AMPDU_PKT_COUNT = 13
-TOTAL_PKTS = 14
-SAMPLE_PKTS = 15
-SAMPLE_GROUP = 16
-N_MI = 17
-
-# Minstrel per-rate integer arrays (rows of ``ri``).
-R_ATT = 0
-R_SUCC = 1
-R_SUCC_HIST = 2
-R_ATT_HIST = 3
-R_SKIPPED = 4
-R_RETRY = 5
-R_RETRY_UPDATED = 6
-N_RI = 7
-
-# Minstrel per-rate float arrays (rows of ``rf``).
-F_EWMA = 0
-F_PROB = 1
-F_EWMSD = 2
-F_THR = 3
-F_PERFECT = 4
-F_MIDDLE = 5
-N_RF = 6
-
-# Group arrays (rows of ``gi``).
-G_INDEX = 0
-G_COL = 1
-G_MAX_TP = 2
-G_MAX_TP2 = 3
-G_MAX_PROB = 4
-G_STREAMS = 5
-N_GI = 6
-
-# MAC integer state.
-M_CW = 0
-M_QUEUE = 1
-M_BAR_PENDING = 2
-M_BACKOFF = 3
-M_RNG_POS = 4
-M_BAR_RETRIES = 5
-M_BAR_N = 6  # MPDUs of the A-MPDU whose BlockAck was missed
-M_BAR_NOK = 7  # of which the receiver got
-M_NPEND = 8  # MPDUs awaiting retransmission (their sequence numbers are in ``pend``)
-M_NEXT_SEQ = 9  # sequence number of the next new MPDU
-M_QHEAD = 10  # ring index of the oldest new (never sent) packet in ``qt``
-# While a BlockAckReq answers a missed BlockAck, the failed MPDUs of that A-MPDU are still in
-# flight in ns-3 (no lifetime check until the BlockAck to the BlockAckReq): the first
-# ``M_INFL_HEAD`` entries of ``pend`` (its retransmissions) and the last ``M_INFL_TAIL`` (its
-# first transmissions).
-M_INFL_HEAD = 11
-M_INFL_TAIL = 12
-N_MS = 13
-
 #: HT Block Ack window (originator buffer size), MPDUs.
 BA_WINDOW = 64
 
-# MAC float state.
-T_NEXT = 0  # end of the previous exchange (the medium is idle from here)
-T_ARRIVAL = 1  # time of the next application packet
-N_TS = 2
-
-# Minstrel configuration (``mcfg``).
-C_UPDATE_S = 0
-C_EWMA = 1
-C_SLOT_S = 2
-C_ACK_TIME_S = 3
-N_MCFG = 4
-
 N_RATES = 8  # rates per Minstrel group (HT MCS 0-7 of the group's stream count)
+
+_I = np.int64
+_F = np.float64
+
+#: Minstrel-HT's per-rate statistics, one record per rate (ns-3's ``MinstrelHtRateInfo``).
+RATE_STATS = np.dtype(
+    [
+        ("attempts", _I),  # this interval
+        ("successes", _I),
+        ("success_hist", _I),  # all intervals
+        ("attempt_hist", _I),
+        ("skipped", _I),  # intervals without an attempt
+        ("retry_count", _I),  # tries of this rate in the retry chain
+        ("retry_updated", _I),
+        ("ewma_prob", _F),  # EWMA of the success probability, percent
+        ("prob", _F),  # success probability of the last interval, percent
+        ("ewmsd", _F),
+        ("throughput", _F),  # min(p, 90 %) / perfect time; 0 below 10 %
+        ("perfect_s", _F),  # first MPDU of an A-MPDU, s
+        ("middle_s", _F),  # each further MPDU, s
+    ]
+)
+#: Minstrel-HT's per-group state (ns-3's ``MinstrelHtGroupInfo`` and sample position).
+GROUP_STATE = np.dtype(
+    [
+        ("sample_index", _I),
+        ("sample_col", _I),
+        ("max_tp", _I),
+        ("max_tp2", _I),
+        ("max_prob", _I),
+        ("streams", _I),
+    ]
+)
+#: Minstrel-HT's station state (ns-3's ``MinstrelHtWifiRemoteStation``).
+STATION_STATE = np.dtype(
+    [
+        ("max_tp", _I),
+        ("max_tp2", _I),
+        ("max_prob", _I),
+        ("txrate", _I),
+        ("long_retry", _I),
+        ("is_sampling", _I),
+        ("sample_rate", _I),
+        ("sample_wait", _I),
+        ("sample_tries", _I),
+        ("sample_count", _I),
+        ("num_samples_slow", _I),
+        ("avg_ampdu_len", _I),
+        ("ampdu_len", _I),
+        ("ampdu_pkt_count", _I),
+        ("total_pkts", _I),
+        ("sample_pkts", _I),
+        ("sample_group", _I),
+        ("next_update_s", _F),
+    ]
+)
+#: Minstrel-HT's settings.
+MINSTREL_CFG = np.dtype(
+    [("update_interval_s", _F), ("ewma_level", _F), ("slot_s", _F), ("ack_time_s", _F)]
+)
+#: MAC settings of the link and its rate manager.
+MAC_CFG = np.dtype(
+    [
+        ("slot_s", _F),
+        ("sifs_s", _F),
+        ("aifs_s", _F),
+        ("timeout_extra_s", _F),  # response timeout beyond SIFS + slot
+        ("payload_bytes", _I),
+        ("arrival_interval_s", _F),  # 0: no traffic
+        ("queue_packets", _I),
+        ("cw_min", _I),
+        ("cw_max", _I),
+        ("max_delay_s", _F),  # WifiMacQueue MaxDelay; 0: none
+        ("manager", _I),  # MGR_*
+        ("constant_rate", _I),  # rate index of the constant manager
+        # Minstrel-HT's sample frames are A-MPDUs like any other (what ns-3 3.44 transmits)
+        # instead of single MPDUs
+        ("sample_aggregation", np.bool_),
+    ]
+)
+#: MAC state: EDCA, the BlockAckReq in progress, the queue and the clock.
+MAC_STATE = np.dtype(
+    [
+        ("cw", _I),
+        ("queue", _I),  # packets queued, retransmissions included
+        ("bar_pending", _I),
+        ("backoff", _I),  # slots
+        ("rng_pos", _I),  # next unused uniform number
+        ("bar_retries", _I),
+        ("bar_n", _I),  # MPDUs of the A-MPDU whose BlockAck was missed
+        ("bar_nok", _I),  # of which the receiver got
+        ("n_pend", _I),  # MPDUs awaiting retransmission (sequence numbers in ``pend``)
+        ("next_seq", _I),  # sequence number of the next new MPDU
+        ("qhead", _I),  # ring index of the oldest new (never sent) packet in ``arrival_t``
+        # While a BlockAckReq answers a missed BlockAck, the failed MPDUs of that A-MPDU are
+        # still in flight in ns-3 (no lifetime check until the BlockAck to the BlockAckReq):
+        # the first ``infl_head`` entries of ``pend`` (its retransmissions) and the last
+        # ``infl_tail`` (its first transmissions).
+        ("infl_head", _I),
+        ("infl_tail", _I),
+        ("t_next", _F),  # end of the previous exchange (the medium is idle from here)
+        ("t_arrival", _F),  # time of the next application packet
+    ]
+)
+#: What the link did, summed over calls of :func:`run_link`.
+COUNTERS = np.dtype(
+    [
+        ("delivered_bytes", _I),
+        ("delivered_mpdus", _I),
+        ("mpdus_sent", _I),
+        ("exchanges", _I),
+        ("data_ppdus", _I),
+        ("dropped_by_age", _I),  # MPDUs dropped by the queue's MaxDelay
+    ]
+)
+#: Propagation and preamble-detection settings of :func:`prepare_samples`.
+CHANNEL_CFG = np.dtype(
+    [
+        ("eirp_dbm", _F),  # transmit power + both antenna gains
+        ("friis_const_db", _F),  # loss = 20 log10 d + const
+        ("min_loss_db", _F),
+        ("noise_dbm", _F),
+        ("preamble_detection", np.bool_),
+        ("min_rssi_dbm", _F),
+        ("preamble_threshold_db", _F),
+        ("grid_min_db", _F),  # SNR of error-grid index 0
+    ]
+)
+
+
+class ErrorGrids(NamedTuple):
+    """Success probabilities on the 0.01 dB SNR grid."""
+
+    header: np.ndarray  # HT PHY header, [snr]
+    mpdu: np.ndarray  # one data MPDU, [snr, rate]
+    control: np.ndarray  # BlockAck at each basic rate, [snr, basic rate]
+
+
+class Channel(NamedTuple):
+    """Per distance sample: what the receiver gets, filled by :func:`prepare_samples`."""
+
+    detected: np.ndarray  # preamble detected (uint8), [sample]
+    p_header_ok: np.ndarray  # [sample]
+    p_mpdu_ok: np.ndarray  # [sample, rate]
+    p_control_ok: np.ndarray  # [sample, basic rate]
+    ideal_rate: np.ndarray  # the ideal manager's rate index, [sample]
+
+
+class RateTable(NamedTuple):
+    """Per rate index: durations and limits that do not change while the link runs."""
+
+    ampdu_s: np.ndarray  # A-MPDU of n MPDUs, [rate, n]
+    single_s: np.ndarray  # one MPDU alone
+    max_mpdus: np.ndarray  # MPDUs per A-MPDU (size, PPDU duration and window limits)
+    control_index: np.ndarray  # basic rate of the responses
+    block_ack_s: np.ndarray
+    ack_s: np.ndarray
+    bar_s: np.ndarray  # BlockAckReq
+    ideal_bits: np.ndarray  # bits of a full A-MPDU (ideal manager)
+    ideal_exchange_s: np.ndarray  # its expected exchange time (ideal manager)
+
+
+class Mac(NamedTuple):
+    """The transmitter's MAC: settings, state and queue."""
+
+    cfg: np.ndarray  # one MAC_CFG record
+    state: np.ndarray  # one MAC_STATE record
+    pend: np.ndarray  # sequence numbers awaiting retransmission, oldest first, [BA_WINDOW]
+    pend_t: np.ndarray  # their enqueue times, s
+    arrival_t: np.ndarray  # ring of enqueue times of the new packets, [queue_packets]
+
+
+class Minstrel(NamedTuple):
+    """Minstrel-HT's settings and state."""
+
+    cfg: np.ndarray  # one MINSTREL_CFG record
+    station: np.ndarray  # one STATION_STATE record
+    rates: np.ndarray  # RATE_STATS, [rate]
+    groups: np.ndarray  # GROUP_STATE, [group]
+    sample_table: np.ndarray  # [N_RATES, columns]
+
+
+def minstrel_state(
+    cfg: np.ndarray, perfect_s: np.ndarray, middle_s: np.ndarray, group_streams: np.ndarray,
+    sample_table: np.ndarray,
+) -> Minstrel:
+    """A fresh Minstrel-HT state (ns-3's RateInit follows in :func:`minstrel_init`)."""
+    station = np.zeros(1, STATION_STATE)
+    station[0]["sample_count"] = 16
+    station[0]["sample_tries"] = 4
+    station[0]["avg_ampdu_len"] = 1
+    rates = np.zeros(perfect_s.shape[0], RATE_STATS)
+    rates["perfect_s"] = perfect_s
+    rates["middle_s"] = middle_s
+    groups = np.zeros(group_streams.shape[0], GROUP_STATE)
+    groups["streams"] = group_streams
+    return Minstrel(cfg, station, rates, groups, sample_table)
+
+
+def mac_state(cfg: np.ndarray, backoff_slots: int) -> Mac:
+    """An idle MAC with an empty queue and this first backoff."""
+    state = np.zeros(1, MAC_STATE)
+    state[0]["cw"] = cfg[0]["cw_min"]
+    state[0]["backoff"] = backoff_slots
+    return Mac(
+        cfg,
+        state,
+        np.zeros(BA_WINDOW, dtype=np.int64),
+        np.zeros(BA_WINDOW),
+        np.zeros(int(cfg[0]["queue_packets"])),
+    )
 
 
 # ------------------------------------------------------------------------------------------
 # Minstrel-HT
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _calc_retransmits(ri, rf, mi, mcfg, idx):
+def _calc_retransmits(m, idx):
     """CalculateRetransmits: how many tries of this rate fit in 6 ms (at least 2, at most 7)."""
-    if rf[F_EWMA, idx] < 1.0:
-        ri[R_RETRY, idx] = 1
+    r = m.rates
+    st = m.station[0]
+    cfg = m.cfg[0]
+    if r[idx].ewma_prob < 1.0:
+        r[idx].retry_count = 1
         return
-    ri[R_RETRY, idx] = 2
-    ri[R_RETRY_UPDATED, idx] = 1
-    slot = mcfg[C_SLOT_S]
-    ack_time = mcfg[C_ACK_TIME_S]
-    data_tx = rf[F_PERFECT, idx] + rf[F_MIDDLE, idx] * (mi[AVG_AMPDU_LEN] - 1)
+    r[idx].retry_count = 2
+    r[idx].retry_updated = 1
+    slot = cfg.slot_s
+    ack_time = cfg.ack_time_s
+    data_tx = r[idx].perfect_s + r[idx].middle_s * (st.avg_ampdu_len - 1)
     cw = 15
     cw_max = 1023
     cw_time = (cw // 2) * slot
@@ -152,292 +293,315 @@ def _calc_retransmits(ri, rf, mi, mcfg, idx):
         tx_time += cw_time + ack_time + data_tx
         if not tx_time < 6e-3:
             break
-        ri[R_RETRY, idx] += 1
-        if not ri[R_RETRY, idx] < 7:
+        r[idx].retry_count += 1
+        if not r[idx].retry_count < 7:
             break
 
 
 @njit(cache=True)
-def _set_best_tp(ri, rf, mi, gi, idx):
+def _set_best_tp(m, idx):
     """SetBestStationThRates: keep the two highest-throughput rates, station-wide and per group."""
+    r = m.rates
+    st = m.station[0]
+    gr = m.groups
     g = idx // N_RATES
-    prob = rf[F_EWMA, idx]
-    th = rf[F_THR, idx]
-    a = mi[MAX_TP]
-    b = mi[MAX_TP2]
-    if th > rf[F_THR, a] or (th == rf[F_THR, a] and prob > rf[F_EWMA, a]):
-        mi[MAX_TP2] = a
-        mi[MAX_TP] = idx
-    elif th > rf[F_THR, b] or (th == rf[F_THR, b] and prob > rf[F_EWMA, b]):
-        mi[MAX_TP2] = idx
-    a = gi[G_MAX_TP, g]
-    b = gi[G_MAX_TP2, g]
-    if th > rf[F_THR, a] or (th == rf[F_THR, a] and prob > rf[F_EWMA, a]):
-        gi[G_MAX_TP2, g] = a
-        gi[G_MAX_TP, g] = idx
-    elif th > rf[F_THR, b] or (th == rf[F_THR, b] and prob > rf[F_EWMA, b]):
-        gi[G_MAX_TP2, g] = idx
+    prob = r[idx].ewma_prob
+    th = r[idx].throughput
+    a = st.max_tp
+    b = st.max_tp2
+    if th > r[a].throughput or (th == r[a].throughput and prob > r[a].ewma_prob):
+        st.max_tp2 = a
+        st.max_tp = idx
+    elif th > r[b].throughput or (th == r[b].throughput and prob > r[b].ewma_prob):
+        st.max_tp2 = idx
+    a = gr[g].max_tp
+    b = gr[g].max_tp2
+    if th > r[a].throughput or (th == r[a].throughput and prob > r[a].ewma_prob):
+        gr[g].max_tp2 = a
+        gr[g].max_tp = idx
+    elif th > r[b].throughput or (th == r[b].throughput and prob > r[b].ewma_prob):
+        gr[g].max_tp2 = idx
 
 
 @njit(cache=True)
-def _set_best_prob(rf, mi, gi, idx):
+def _set_best_prob(m, idx):
     """SetBestProbabilityRate: above 75 % prefer throughput, below prefer probability."""
+    r = m.rates
+    st = m.station[0]
+    gr = m.groups
     g = idx // N_RATES
-    p = mi[MAX_PROB]
-    if rf[F_EWMA, idx] > 75.0:
-        cur = rf[F_THR, idx]
-        if cur > rf[F_THR, p]:
-            mi[MAX_PROB] = idx
-        if cur > rf[F_THR, gi[G_MAX_PROB, g]]:
-            gi[G_MAX_PROB, g] = idx
+    p = st.max_prob
+    if r[idx].ewma_prob > 75.0:
+        cur = r[idx].throughput
+        if cur > r[p].throughput:
+            st.max_prob = idx
+        if cur > r[gr[g].max_prob].throughput:
+            gr[g].max_prob = idx
     else:
-        if rf[F_EWMA, idx] > rf[F_EWMA, p]:
-            mi[MAX_PROB] = idx
-        if rf[F_EWMA, idx] > rf[F_EWMA, gi[G_MAX_PROB, g]]:
-            gi[G_MAX_PROB, g] = idx
+        if r[idx].ewma_prob > r[p].ewma_prob:
+            st.max_prob = idx
+        if r[idx].ewma_prob > r[gr[g].max_prob].ewma_prob:
+            gr[g].max_prob = idx
 
 
 @njit(cache=True)
-def _update_stats(ri, rf, mi, mf, gi, mcfg, now):
+def _update_stats(m, now):
     """UpdateStats: fold the interval's counters into the EWMA and re-rank the rates."""
-    mf[0] = now + mcfg[C_UPDATE_S]
-    mi[NUM_SAMPLES_SLOW] = 0
-    mi[SAMPLE_COUNT] = 0
-    ewma = mcfg[C_EWMA]
-    if mi[AMPDU_PKT_COUNT] > 0:
-        new_len = mi[AMPDU_LEN] // mi[AMPDU_PKT_COUNT]
-        mi[AVG_AMPDU_LEN] = (new_len * (100 - int(ewma)) + mi[AVG_AMPDU_LEN] * int(ewma)) // 100
-        mi[AMPDU_LEN] = 0
-        mi[AMPDU_PKT_COUNT] = 0
-    mi[MAX_TP] = 0
-    mi[MAX_TP2] = 0
-    mi[MAX_PROB] = 0
-    n_groups = gi.shape[1]
+    r = m.rates
+    st = m.station[0]
+    gr = m.groups
+    cfg = m.cfg[0]
+    st.next_update_s = now + cfg.update_interval_s
+    st.num_samples_slow = 0
+    st.sample_count = 0
+    ewma = cfg.ewma_level
+    if st.ampdu_pkt_count > 0:
+        new_len = st.ampdu_len // st.ampdu_pkt_count
+        st.avg_ampdu_len = (new_len * (100 - int(ewma)) + st.avg_ampdu_len * int(ewma)) // 100
+        st.ampdu_len = 0
+        st.ampdu_pkt_count = 0
+    st.max_tp = 0
+    st.max_tp2 = 0
+    st.max_prob = 0
+    n_groups = gr.shape[0]
     for g in range(n_groups):
-        mi[SAMPLE_COUNT] += 1
+        st.sample_count += 1
         low = g * N_RATES
-        gi[G_MAX_TP, g] = low
-        gi[G_MAX_TP2, g] = low
-        gi[G_MAX_PROB, g] = low
+        gr[g].max_tp = low
+        gr[g].max_tp2 = low
+        gr[g].max_prob = low
         for i in range(N_RATES):
             idx = low + i
-            ri[R_RETRY_UPDATED, idx] = 0
-            att = ri[R_ATT, idx]
+            r[idx].retry_updated = 0
+            att = r[idx].attempts
             if att > 0:
-                ri[R_SKIPPED, idx] = 0
-                temp = float((100 * ri[R_SUCC, idx]) // att)
-                rf[F_PROB, idx] = temp
-                if ri[R_SUCC_HIST, idx] == 0:
-                    rf[F_EWMA, idx] = temp
+                r[idx].skipped = 0
+                temp = float((100 * r[idx].successes) // att)
+                r[idx].prob = temp
+                if r[idx].success_hist == 0:
+                    r[idx].ewma_prob = temp
                 else:
-                    diff = temp - rf[F_EWMA, idx]
+                    diff = temp - r[idx].ewma_prob
                     incr = (100.0 - ewma) * diff / 100.0
-                    var = ewma * (rf[F_EWMSD, idx] ** 2 + diff * incr) / 100.0
-                    rf[F_EWMSD, idx] = np.sqrt(var)
-                    temp = (temp * (100.0 - ewma) + rf[F_EWMA, idx] * ewma) / 100.0
-                    rf[F_EWMA, idx] = temp
+                    var = ewma * (r[idx].ewmsd ** 2 + diff * incr) / 100.0
+                    r[idx].ewmsd = np.sqrt(var)
+                    temp = (temp * (100.0 - ewma) + r[idx].ewma_prob * ewma) / 100.0
+                    r[idx].ewma_prob = temp
                 if temp < 10.0:
-                    rf[F_THR, idx] = 0.0
+                    r[idx].throughput = 0.0
                 elif temp > 90.0:
-                    rf[F_THR, idx] = 90.0 / rf[F_PERFECT, idx]
+                    r[idx].throughput = 90.0 / r[idx].perfect_s
                 else:
-                    rf[F_THR, idx] = temp / rf[F_PERFECT, idx]
-                ri[R_SUCC_HIST, idx] += ri[R_SUCC, idx]
-                ri[R_ATT_HIST, idx] += att
+                    r[idx].throughput = temp / r[idx].perfect_s
+                r[idx].success_hist += r[idx].successes
+                r[idx].attempt_hist += att
             else:
-                ri[R_SKIPPED, idx] += 1
-            ri[R_SUCC, idx] = 0
-            ri[R_ATT, idx] = 0
-            if rf[F_THR, idx] != 0.0:
-                _set_best_tp(ri, rf, mi, gi, idx)
-                _set_best_prob(rf, mi, gi, idx)
-    mi[SAMPLE_COUNT] *= 8
-    for k in (mi[MAX_TP], mi[MAX_TP2], mi[MAX_PROB]):
-        if ri[R_RETRY_UPDATED, k] == 0:
-            _calc_retransmits(ri, rf, mi, mcfg, k)
+                r[idx].skipped += 1
+            r[idx].successes = 0
+            r[idx].attempts = 0
+            if r[idx].throughput != 0.0:
+                _set_best_tp(m, idx)
+                _set_best_prob(m, idx)
+    st.sample_count *= 8
+    for k in (st.max_tp, st.max_tp2, st.max_prob):
+        if r[k].retry_updated == 0:
+            _calc_retransmits(m, k)
 
 
 @njit(cache=True)
-def _set_next_sample_cols(mi, gi, n_cols):
-    n_groups = gi.shape[1]
-    sg = (mi[SAMPLE_GROUP] + 1) % n_groups
-    mi[SAMPLE_GROUP] = sg
-    gi[G_INDEX, sg] += 1
-    if gi[G_INDEX, sg] >= N_RATES:
-        gi[G_INDEX, sg] = 0
-        gi[G_COL, sg] += 1
-        if gi[G_COL, sg] >= n_cols:
-            gi[G_COL, sg] = 0
+def _set_next_sample_cols(m):
+    st = m.station[0]
+    gr = m.groups
+    n_groups = gr.shape[0]
+    sg = (st.sample_group + 1) % n_groups
+    st.sample_group = sg
+    gr[sg].sample_index += 1
+    if gr[sg].sample_index >= N_RATES:
+        gr[sg].sample_index = 0
+        gr[sg].sample_col += 1
+        if gr[sg].sample_col >= m.sample_table.shape[1]:
+            gr[sg].sample_col = 0
 
 
 @njit(cache=True)
-def _find_rate(ri, rf, mi, gi, sample_table):
+def _find_rate(m):
     """FindRate: the max-throughput rate, or a sample rate when the sampling budget allows."""
-    if mi[SAMPLE_PKTS] + mi[TOTAL_PKTS] == 0:
-        return mi[MAX_TP]
-    if mi[SAMPLE_WAIT] == 0 and mi[SAMPLE_TRIES] != 0:
-        g = mi[SAMPLE_GROUP]
-        idx = g * N_RATES + sample_table[gi[G_INDEX, g], gi[G_COL, g]]
-        _set_next_sample_cols(mi, gi, sample_table.shape[1])
+    r = m.rates
+    st = m.station[0]
+    gr = m.groups
+    if st.sample_pkts + st.total_pkts == 0:
+        return st.max_tp
+    if st.sample_wait == 0 and st.sample_tries != 0:
+        g = st.sample_group
+        idx = g * N_RATES + m.sample_table[gr[g].sample_index, gr[g].sample_col]
+        _set_next_sample_cols(m)
         if (
-            idx != mi[MAX_TP]
-            and idx != mi[MAX_TP2]
-            and idx != mi[MAX_PROB]
-            and rf[F_EWMA, idx] <= 95.0
+            idx != st.max_tp
+            and idx != st.max_tp2
+            and idx != st.max_prob
+            and r[idx].ewma_prob <= 95.0
         ):
-            g_tp = mi[MAX_TP] // N_RATES
-            dur = rf[F_PERFECT, idx]
-            if dur < rf[F_PERFECT, mi[MAX_TP2]] or (
-                gi[G_STREAMS, g] < gi[G_STREAMS, g_tp] and dur < rf[F_PERFECT, mi[MAX_PROB]]
+            g_tp = st.max_tp // N_RATES
+            dur = r[idx].perfect_s
+            if dur < r[st.max_tp2].perfect_s or (
+                gr[g].streams < gr[g_tp].streams and dur < r[st.max_prob].perfect_s
             ):
-                mi[IS_SAMPLING] = 1
-                mi[SAMPLE_RATE] = idx
-                mi[SAMPLE_TRIES] -= 1
+                st.is_sampling = 1
+                st.sample_rate = idx
+                st.sample_tries -= 1
                 return idx
-            mi[NUM_SAMPLES_SLOW] += 1
-            if ri[R_SKIPPED, idx] >= 20 and mi[NUM_SAMPLES_SLOW] <= 2:
-                mi[IS_SAMPLING] = 1
-                mi[SAMPLE_RATE] = idx
-                mi[SAMPLE_TRIES] -= 1
+            st.num_samples_slow += 1
+            if r[idx].skipped >= 20 and st.num_samples_slow <= 2:
+                st.is_sampling = 1
+                st.sample_rate = idx
+                st.sample_tries -= 1
                 return idx
-    if mi[SAMPLE_WAIT] > 0:
-        mi[SAMPLE_WAIT] -= 1
-    return mi[MAX_TP]
+    if st.sample_wait > 0:
+        st.sample_wait -= 1
+    return st.max_tp
 
 
 @njit(cache=True)
-def _chain_idx(mi):
+def _chain_idx(st):
     """ns-3 indexes the sampling chain's second entry as (group of MaxTp, rate of MaxTp2)."""
-    return (mi[MAX_TP] // N_RATES) * N_RATES + mi[MAX_TP2] % N_RATES
+    return (st.max_tp // N_RATES) * N_RATES + st.max_tp2 % N_RATES
 
 
 @njit(cache=True)
-def _count_retries(ri, mi):
-    if mi[IS_SAMPLING] == 0:
-        return ri[R_RETRY, mi[MAX_TP]] + ri[R_RETRY, mi[MAX_TP2]] + ri[R_RETRY, mi[MAX_PROB]]
-    return 1 + ri[R_RETRY, _chain_idx(mi)] + ri[R_RETRY, mi[MAX_PROB]]
+def _count_retries(m):
+    r = m.rates
+    st = m.station[0]
+    if st.is_sampling == 0:
+        return r[st.max_tp].retry_count + r[st.max_tp2].retry_count + r[st.max_prob].retry_count
+    return 1 + r[_chain_idx(st)].retry_count + r[st.max_prob].retry_count
 
 
 @njit(cache=True)
-def _update_rate(ri, mi):
+def _update_rate(m):
     """UpdateRate: one more long retry, next rate of the multi-rate retry chain."""
-    mi[LONG_RETRY] += 1
-    lr = mi[LONG_RETRY]
-    if mi[IS_SAMPLING] == 0:
-        r_tp = ri[R_RETRY, mi[MAX_TP]]
-        r_tp2 = ri[R_RETRY, mi[MAX_TP2]]
+    r = m.rates
+    st = m.station[0]
+    st.long_retry += 1
+    lr = st.long_retry
+    if st.is_sampling == 0:
+        r_tp = r[st.max_tp].retry_count
+        r_tp2 = r[st.max_tp2].retry_count
         if lr < r_tp:
-            mi[TXRATE] = mi[MAX_TP]
+            st.txrate = st.max_tp
         elif lr < r_tp + r_tp2:
-            mi[TXRATE] = mi[MAX_TP2]
+            st.txrate = st.max_tp2
         else:
-            mi[TXRATE] = mi[MAX_PROB]
+            st.txrate = st.max_prob
     else:
-        if lr < 1 + ri[R_RETRY, _chain_idx(mi)]:
-            mi[TXRATE] = mi[MAX_TP2]
+        if lr < 1 + r[_chain_idx(st)].retry_count:
+            st.txrate = st.max_tp2
         else:
-            mi[TXRATE] = mi[MAX_PROB]
+            st.txrate = st.max_prob
 
 
 @njit(cache=True)
-def _packet_counters(mi, n_ok, n_fail):
-    mi[TOTAL_PKTS] += n_ok + n_fail
-    if mi[IS_SAMPLING] != 0:
-        mi[SAMPLE_PKTS] += n_ok + n_fail
-    if mi[SAMPLE_WAIT] == 0 and mi[SAMPLE_TRIES] == 0 and mi[SAMPLE_COUNT] > 0:
-        mi[SAMPLE_WAIT] = 16 + 2 * mi[AVG_AMPDU_LEN]
-        mi[SAMPLE_TRIES] = 1
-        mi[SAMPLE_COUNT] -= 1
+def _packet_counters(st, n_ok, n_fail):
+    st.total_pkts += n_ok + n_fail
+    if st.is_sampling != 0:
+        st.sample_pkts += n_ok + n_fail
+    if st.sample_wait == 0 and st.sample_tries == 0 and st.sample_count > 0:
+        st.sample_wait = 16 + 2 * st.avg_ampdu_len
+        st.sample_tries = 1
+        st.sample_count -= 1
 
 
 @njit(cache=True)
-def _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+def _settle(m, now):
     """Common tail of the success reports: clear retries, update stats if due, pick a rate."""
-    mi[IS_SAMPLING] = 0
-    mi[LONG_RETRY] = 0
-    if now >= mf[0]:
-        _update_stats(ri, rf, mi, mf, gi, mcfg, now)
-    mi[TXRATE] = _find_rate(ri, rf, mi, gi, sample_table)
+    st = m.station[0]
+    st.is_sampling = 0
+    st.long_retry = 0
+    if now >= st.next_update_s:
+        _update_stats(m, now)
+    st.txrate = _find_rate(m)
 
 
 @njit(cache=True)
-def _report_data_failed(ri, mi):
-    if mi[LONG_RETRY] < _count_retries(ri, mi):
-        ri[R_ATT, mi[TXRATE]] += 1
-        _update_rate(ri, mi)
+def _report_data_failed(m):
+    r = m.rates
+    st = m.station[0]
+    if st.long_retry < _count_retries(m):
+        r[st.txrate].attempts += 1
+        _update_rate(m)
 
 
 @njit(cache=True)
-def _report_data_ok(ri, rf, mi, mf, gi, mcfg, sample_table, now):
-    ri[R_SUCC, mi[TXRATE]] += 1
-    ri[R_ATT, mi[TXRATE]] += 1
-    _packet_counters(mi, 1, 0)
-    _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+def _report_data_ok(m, now):
+    r = m.rates
+    st = m.station[0]
+    r[st.txrate].successes += 1
+    r[st.txrate].attempts += 1
+    _packet_counters(st, 1, 0)
+    _settle(m, now)
 
 
 @njit(cache=True)
-def _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, now):
-    _packet_counters(mi, 0, 1)
-    _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+def _report_final_failed(m, now):
+    st = m.station[0]
+    _packet_counters(st, 0, 1)
+    _settle(m, now)
 
 
 @njit(cache=True)
-def _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, n_ok, n_fail, now):
-    mi[AMPDU_PKT_COUNT] += 1
-    mi[AMPDU_LEN] += n_ok + n_fail
-    _packet_counters(mi, n_ok, n_fail)
-    ri[R_SUCC, mi[TXRATE]] += n_ok
-    ri[R_ATT, mi[TXRATE]] += n_ok + n_fail
-    if n_ok == 0 and mi[LONG_RETRY] < _count_retries(ri, mi):
-        _update_rate(ri, mi)
+def _report_ampdu(m, n_ok, n_fail, now):
+    r = m.rates
+    st = m.station[0]
+    st.ampdu_pkt_count += 1
+    st.ampdu_len += n_ok + n_fail
+    _packet_counters(st, n_ok, n_fail)
+    r[st.txrate].successes += n_ok
+    r[st.txrate].attempts += n_ok + n_fail
+    if n_ok == 0 and st.long_retry < _count_retries(m):
+        _update_rate(m)
     else:
-        _settle(ri, rf, mi, mf, gi, mcfg, sample_table, now)
+        _settle(m, now)
 
 
 @njit(cache=True)
-def minstrel_init(ri, rf, mi, mf, gi, mcfg, sample_table, now):
+def minstrel_init(m, now):
     """RateInit: zero statistics, first sample position, first UpdateStats and FindRate."""
-    for idx in range(ri.shape[1]):
-        _calc_retransmits(ri, rf, mi, mcfg, idx)
-    _set_next_sample_cols(mi, gi, sample_table.shape[1])
-    _update_stats(ri, rf, mi, mf, gi, mcfg, now)
-    mi[TXRATE] = _find_rate(ri, rf, mi, gi, sample_table)
+    st = m.station[0]
+    for idx in range(m.rates.shape[0]):
+        _calc_retransmits(m, idx)
+    _set_next_sample_cols(m)
+    _update_stats(m, now)
+    st.txrate = _find_rate(m)
 
 
 # ------------------------------------------------------------------------------------------
 # Per-sample channel state
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
-def prepare_samples(
-    dist,
-    link_cfg,
-    hdr_grid,
-    mpdu_grid,
-    ctrl_grid,
-    ideal_num,
-    ideal_den,
-    want_ideal,
-    det,
-    p_hdr,
-    p_mpdu,
-    p_ctrl,
-    ideal,
-):
-    """Fill the per-sample arrays from the distances; returns the sum of the SNRs (dB).
+def prepare_samples(dist, cfg_arr, grids, tab, want_ideal, ch):
+    """Fill the :class:`Channel` arrays ``ch`` from the distances; returns the sum of the SNRs.
 
-    ``link_cfg``: EIRP + rx gain (dBm), Friis constant (dB, loss = 20 log10 d + const), Friis
-    minimum loss (dB), noise (dBm), preamble detection on (1/0), MinimumRssi (dBm), preamble
-    SNR threshold (dB), SNR of grid index 0 (dB).  The grids are on 0.01 dB steps; the SNR is
-    rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
+    ``cfg_arr``: one :data:`CHANNEL_CFG` record; ``grids``: :class:`ErrorGrids` on 0.01 dB
+    steps. The SNR is rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
     """
-    eirp = link_cfg[0]
-    const = link_cfg[1]
-    min_loss = link_cfg[2]
-    noise = link_cfg[3]
-    use_pd = link_cfg[4] != 0.0
-    min_rssi = link_cfg[5]
-    pd_thr = link_cfg[6]
-    grid0 = int(round(link_cfg[7] * 100.0))
+    cfg = cfg_arr[0]
+    eirp = cfg.eirp_dbm
+    const = cfg.friis_const_db
+    min_loss = cfg.min_loss_db
+    noise = cfg.noise_dbm
+    use_pd = cfg.preamble_detection
+    min_rssi = cfg.min_rssi_dbm
+    pd_thr = cfg.preamble_threshold_db
+    grid0 = int(round(cfg.grid_min_db * 100.0))
+    hdr_grid = grids.header
+    mpdu_grid = grids.mpdu
+    ctrl_grid = grids.control
+    ideal_num = tab.ideal_bits
+    ideal_den = tab.ideal_exchange_s
+    det = ch.detected
+    p_hdr = ch.p_header_ok
+    p_mpdu = ch.p_mpdu_ok
+    p_ctrl = ch.p_control_ok
+    ideal = ch.ideal_rate
     n_grid = hdr_grid.shape[0]
     n_rates = mpdu_grid.shape[1]
     n_ctrl = ctrl_grid.shape[1]
@@ -487,7 +651,7 @@ def _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail):
     for k in range(n_unsent):
         pend[k] = pend[n_fail_retx + k]
         pend_t[k] = pend_t[n_fail_retx + k]
-    ms[M_NPEND] = n_unsent
+    ms.n_pend = n_unsent
 
 
 @njit(cache=True)
@@ -497,7 +661,7 @@ def _expire_range(pend, pend_t, ms, lo, hi, now, max_delay):
     ``WifiMacQueue::TtlExceeded`` / ``WipeAllExpiredMpdus``: the MPDU leaves the queue. The
     order of the remaining entries is kept.
     """
-    n_pend = ms[M_NPEND]
+    n_pend = ms.n_pend
     m = lo
     n = 0
     for k in range(lo, n_pend):
@@ -507,15 +671,15 @@ def _expire_range(pend, pend_t, ms, lo, hi, now, max_delay):
             pend[m] = pend[k]
             pend_t[m] = pend_t[k]
             m += 1
-    ms[M_NPEND] = m
-    ms[M_QUEUE] -= n
+    ms.n_pend = m
+    ms.queue -= n
     return n
 
 
 @njit(cache=True)
 def _expire_not_in_flight(pend, pend_t, ms, now, max_delay):
     """Expire the queued retransmissions that are not in flight; returns how many."""
-    return _expire_range(pend, pend_t, ms, ms[M_INFL_HEAD], ms[M_NPEND] - ms[M_INFL_TAIL], now,
+    return _expire_range(pend, pend_t, ms, ms.infl_head, ms.n_pend - ms.infl_tail, now,
                          max_delay)
 
 
@@ -523,11 +687,11 @@ def _expire_not_in_flight(pend, pend_t, ms, now, max_delay):
 def _schedule_bar(ms):
     """A discarded MPDU that had been sent moves the Block Ack window: a BlockAckReq follows
     (``BlockAckManager::HandleDiscardedMpdu``)."""
-    if ms[M_BAR_PENDING] == 0:
-        ms[M_BAR_PENDING] = 1
-        ms[M_BAR_RETRIES] = 0
-        ms[M_BAR_N] = 0
-        ms[M_BAR_NOK] = 0
+    if ms.bar_pending == 0:
+        ms.bar_pending = 1
+        ms.bar_retries = 0
+        ms.bar_n = 0
+        ms.bar_nok = 0
 
 
 @njit(cache=True)
@@ -542,85 +706,70 @@ def _record_fail(tmp, tmp_t, i, k, n_retx, pend, pend_t, next_seq, qt, qhead, qu
 
 
 @njit(cache=True)
-def run_link(
-    t_start,
-    t_end,
-    sample_dt,
-    n_samples,
-    det,
-    p_hdr_ok,
-    p_mpdu_ok,
-    p_ctrl_ok,
-    ideal_rate,
-    ampdu_dur,
-    single_dur,
-    max_n,
-    ctrl_idx,
-    ba_dur,
-    ack_dur,
-    bar_dur,
-    mac_cfg,
-    manager,
-    constant_rate,
-    sample_aggregation,
-    ri,
-    rf,
-    mi,
-    mf,
-    gi,
-    mcfg,
-    sample_table,
-    ms,
-    ts,
-    pend,
-    pend_t,
-    qt,
-    uniforms,
-    out,
-    hist,
-):
+def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, hist):
     """Advance the link from its current time to ``t_end``; returns 1 when done, 0 for refill.
 
-    ``mac_cfg``: slot, sifs, aifs, ack timeout extra, payload bytes, arrival interval (s; 0 for
-    no traffic), queue capacity, cw_min, cw_max. ``sample_aggregation``: Minstrel-HT's sample
-    frames are A-MPDUs like any other (what ns-3 3.44 transmits) instead of single MPDUs.
-    ``out``: delivered bytes, delivered MPDUs, transmitted MPDUs, exchanges, data PPDUs,
-    MPDUs dropped by the queue's MaxDelay. ``mac_cfg[9]``: MaxDelay, s (0: none).
-    ``hist``: MPDUs transmitted per rate index.
+    ``ch``: :class:`Channel` of the samples (each ``sample_dt`` long from ``t_start``); ``tab``:
+    :class:`RateTable`; ``mac``: :class:`Mac`; ``mst``: :class:`Minstrel` (used when the
+    manager is Minstrel-HT); ``uniforms``: the block of uniform numbers; ``counters``: one
+    :data:`COUNTERS` record, added to; ``hist``: MPDUs transmitted per rate index, added to.
     """
-    slot = mac_cfg[0]
-    sifs = mac_cfg[1]
-    aifs = mac_cfg[2]
-    timeout_extra = mac_cfg[3]
-    payload = mac_cfg[4]
-    arrival_dt = mac_cfg[5]
-    queue_cap = int(mac_cfg[6])
-    cw_min = int(mac_cfg[7])
-    cw_max = int(mac_cfg[8])
+    cfg = mac.cfg[0]
+    ms = mac.state[0]
+    out = counters[0]
+    pend = mac.pend
+    pend_t = mac.pend_t
+    qt = mac.arrival_t
+    det = ch.detected
+    p_hdr_ok = ch.p_header_ok
+    p_mpdu_ok = ch.p_mpdu_ok
+    p_ctrl_ok = ch.p_control_ok
+    ideal_rate = ch.ideal_rate
+    n_samples = det.shape[0]
+    ampdu_dur = tab.ampdu_s
+    single_dur = tab.single_s
+    max_n = tab.max_mpdus
+    ctrl_idx = tab.control_index
+    ba_dur = tab.block_ack_s
+    ack_dur = tab.ack_s
+    bar_dur = tab.bar_s
+    slot = cfg.slot_s
+    sifs = cfg.sifs_s
+    aifs = cfg.aifs_s
+    timeout_extra = cfg.timeout_extra_s
+    payload = cfg.payload_bytes
+    arrival_dt = cfg.arrival_interval_s
+    queue_cap = cfg.queue_packets
+    cw_min = cfg.cw_min
+    cw_max = cfg.cw_max
+    max_delay = cfg.max_delay_s
+    manager = cfg.manager
+    constant_rate = cfg.constant_rate
+    sample_aggregation = cfg.sample_aggregation
+    st = mst.station[0]
     n_u = uniforms.shape[0]
-    max_delay = mac_cfg[9]
     tmp = np.empty(2 * BA_WINDOW, dtype=np.int64)
     tmp_t = np.empty(2 * BA_WINDOW)
     while True:
-        if n_u - ms[M_RNG_POS] < RNG_RESERVE:
+        if n_u - ms.rng_pos < RNG_RESERVE:
             return 0
-        access = ts[T_NEXT] + aifs + ms[M_BACKOFF] * slot
+        access = ms.t_next + aifs + ms.backoff * slot
         # Application packets that arrived by the time the backoff ends.
-        if arrival_dt > 0.0 and access >= ts[T_ARRIVAL]:
-            n_arr = int((access - ts[T_ARRIVAL]) / arrival_dt) + 1
-            n_adm = min(n_arr, queue_cap - ms[M_QUEUE])  # drop-tail: the rest is lost
-            n_q = ms[M_QUEUE] - ms[M_NPEND]
+        if arrival_dt > 0.0 and access >= ms.t_arrival:
+            n_arr = int((access - ms.t_arrival) / arrival_dt) + 1
+            n_adm = min(n_arr, queue_cap - ms.queue)  # drop-tail: the rest is lost
+            n_q = ms.queue - ms.n_pend
             for k in range(n_adm):
-                qt[(ms[M_QHEAD] + n_q + k) % queue_cap] = ts[T_ARRIVAL] + k * arrival_dt
-            ms[M_QUEUE] += n_adm
-            ts[T_ARRIVAL] += n_arr * arrival_dt
-        if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
-            if arrival_dt <= 0.0 or ts[T_ARRIVAL] >= t_end:
+                qt[(ms.qhead + n_q + k) % queue_cap] = ms.t_arrival + k * arrival_dt
+            ms.queue += n_adm
+            ms.t_arrival += n_arr * arrival_dt
+        if ms.queue == 0 and ms.bar_pending == 0:
+            if arrival_dt <= 0.0 or ms.t_arrival >= t_end:
                 return 1
-            access = ts[T_ARRIVAL]
-            qt[ms[M_QHEAD] % queue_cap] = ts[T_ARRIVAL]
-            ts[T_ARRIVAL] += arrival_dt
-            ms[M_QUEUE] = 1
+            access = ms.t_arrival
+            qt[ms.qhead % queue_cap] = ms.t_arrival
+            ms.t_arrival += arrival_dt
+            ms.queue = 1
         if access >= t_end:
             return 1
         n_expired = 0
@@ -631,21 +780,21 @@ def run_link(
             # dropped retransmission -- ReportFinalDataFailed (WifiMac::NotifyRsmOfExpiredMpdu)
             # and the BlockAckReq -- come after the TXVECTOR has been chosen (below).
             n_expired = _expire_not_in_flight(pend, pend_t, ms, access, max_delay)
-            out[5] += n_expired
-            n_q = ms[M_QUEUE] - ms[M_NPEND]
-            while n_q > 0 and access - qt[ms[M_QHEAD] % queue_cap] > max_delay:
-                ms[M_QHEAD] = (ms[M_QHEAD] + 1) % queue_cap
+            out.dropped_by_age += n_expired
+            n_q = ms.queue - ms.n_pend
+            while n_q > 0 and access - qt[ms.qhead % queue_cap] > max_delay:
+                ms.qhead = (ms.qhead + 1) % queue_cap
                 n_q -= 1
-                ms[M_QUEUE] -= 1
-                out[5] += 1
-            if ms[M_QUEUE] == 0 and ms[M_BAR_PENDING] == 0:
+                ms.queue -= 1
+                out.dropped_by_age += 1
+            if ms.queue == 0 and ms.bar_pending == 0:
                 if manager == MGR_MINSTREL:
                     for _ in range(n_expired):
-                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, access)
+                        _report_final_failed(mst, access)
                 if n_expired > 0:
                     _schedule_bar(ms)
-                ts[T_NEXT] = access - aifs
-                ms[M_BACKOFF] = 0
+                ms.t_next = access - aifs
+                ms.backoff = 0
                 continue
         s = int((access - t_start) / sample_dt)
         if s < 0:
@@ -653,8 +802,8 @@ def run_link(
         elif s >= n_samples:
             s = n_samples - 1
         if manager == MGR_MINSTREL:
-            rate = mi[TXRATE]
-            aggregate = mi[IS_SAMPLING] == 0 or sample_aggregation
+            rate = st.txrate
+            aggregate = st.is_sampling == 0 or sample_aggregation
         elif manager == MGR_IDEAL:
             rate = ideal_rate[s]
             aggregate = True
@@ -666,20 +815,20 @@ def run_link(
             # transmission is set: FindRate may pick another rate (or a sample), and the
             # outcome of this transmission is then booked against that rate, as in ns-3.
             for _ in range(n_expired):
-                _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, access)
+                _report_final_failed(mst, access)
         u = uniforms
-        pos = ms[M_RNG_POS]
+        pos = ms.rng_pos
         c = ctrl_idx[rate]
-        out[3] += 1
-        if ms[M_BAR_PENDING] != 0:
+        out.exchanges += 1
+        if ms.bar_pending != 0:
             # BlockAckReq after a missed BlockAck (QosTxop UseExplicitBarAfterMissedBlockAck).
             ok = det[s] != 0 and u[pos] < p_ctrl_ok[s, c] and u[pos + 1] < p_ctrl_ok[s, c]
             pos += 2
             if ok:
                 end = access + bar_dur[rate] + sifs + ba_dur[rate]
-                ms[M_CW] = cw_min
-                ms[M_BAR_PENDING] = 0
-                ms[M_BAR_RETRIES] = 0
+                ms.cw = cw_min
+                ms.bar_pending = 0
+                ms.bar_retries = 0
                 # The BlockAck marks the MPDUs still in flight that the receiver missed for
                 # retransmission, after a lifetime check (BlockAckManager::HandleInFlightMpdu):
                 # an expired one is dropped, and one that was already a retransmission (Retry
@@ -687,53 +836,42 @@ def run_link(
                 n_fin = 0
                 n_tail_exp = 0
                 if max_delay > 0.0:
-                    tail = ms[M_INFL_TAIL]
-                    n_fin = _expire_range(pend, pend_t, ms, 0, ms[M_INFL_HEAD], end, max_delay)
-                    n_tail_exp = _expire_range(pend, pend_t, ms, ms[M_NPEND] - tail,
-                                               ms[M_NPEND], end, max_delay)
-                    out[5] += n_fin + n_tail_exp
-                ms[M_INFL_HEAD] = 0
-                ms[M_INFL_TAIL] = 0
+                    tail = ms.infl_tail
+                    n_fin = _expire_range(pend, pend_t, ms, 0, ms.infl_head, end, max_delay)
+                    n_tail_exp = _expire_range(pend, pend_t, ms, ms.n_pend - tail,
+                                               ms.n_pend, end, max_delay)
+                    out.dropped_by_age += n_fin + n_tail_exp
+                ms.infl_head = 0
+                ms.infl_tail = 0
                 if manager == MGR_MINSTREL:
                     for _ in range(n_fin):
-                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                        _report_final_failed(mst, end)
                     # The BlockAck answering the BlockAckReq reports the in-flight MPDUs
                     # (HtFrameExchangeManager::ReceiveMpdu -> ReportAmpduTxStatus).
-                    _report_ampdu(
-                        ri,
-                        rf,
-                        mi,
-                        mf,
-                        gi,
-                        mcfg,
-                        sample_table,
-                        ms[M_BAR_NOK],
-                        ms[M_BAR_N] - ms[M_BAR_NOK],
-                        end,
-                    )
+                    _report_ampdu(mst, ms.bar_nok, ms.bar_n - ms.bar_nok, end)
                 if n_fin + n_tail_exp > 0:
                     _schedule_bar(ms)
             else:
                 end = access + bar_dur[rate] + sifs + slot + timeout_extra
-                ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
-                ms[M_BAR_RETRIES] += 1
+                ms.cw = min(2 * (ms.cw + 1) - 1, cw_max)
+                ms.bar_retries += 1
                 if manager == MGR_MINSTREL:
-                    _report_data_failed(ri, mi)  # BlockAckTimeout of the BlockAckReq
-                if ms[M_BAR_RETRIES] >= 7:
-                    ms[M_BAR_PENDING] = 0
-                    ms[M_BAR_RETRIES] = 0
-                    ms[M_INFL_HEAD] = 0
-                    ms[M_INFL_TAIL] = 0
+                    _report_data_failed(mst)  # BlockAckTimeout of the BlockAckReq
+                if ms.bar_retries >= 7:
+                    ms.bar_pending = 0
+                    ms.bar_retries = 0
+                    ms.infl_head = 0
+                    ms.infl_tail = 0
         else:
-            out[4] += 1
+            out.data_ppdus += 1
             # Compose the PSDU: retransmissions first, then new MPDUs, all inside the Block
             # Ack window that starts at the oldest unacknowledged sequence number.
-            n_pend = ms[M_NPEND]
-            next_seq = ms[M_NEXT_SEQ]
+            n_pend = ms.n_pend
+            next_seq = ms.next_seq
             w_start = pend[0] if n_pend > 0 else next_seq
             cap = max_n[rate] if aggregate else 1
             n_retx = min(n_pend, cap)
-            n_new = min(ms[M_QUEUE] - n_pend, w_start + BA_WINDOW - next_seq, cap - n_retx)
+            n_new = min(ms.queue - n_pend, w_start + BA_WINDOW - next_seq, cap - n_retx)
             if n_new < 0:
                 n_new = 0
             n = n_retx + n_new
@@ -750,18 +888,18 @@ def run_link(
                             n_ok += 1
                         else:
                             _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t,
-                                         next_seq, qt, ms[M_QHEAD], queue_cap)
+                                         next_seq, qt, ms.qhead, queue_cap)
                             n_fail += 1
                     pos += n
                 else:
                     for k in range(n):
                         _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t, next_seq,
-                                     qt, ms[M_QHEAD], queue_cap)
+                                     qt, ms.qhead, queue_cap)
                         n_fail += 1
             else:
                 for k in range(n):
                     _record_fail(tmp, tmp_t, n_fail, k, n_retx, pend, pend_t, next_seq, qt,
-                                 ms[M_QHEAD], queue_cap)
+                                 ms.qhead, queue_cap)
                     n_fail += 1
             pos += 1
             # New pending list: failed retransmissions, unsent pending, failed new MPDUs (the
@@ -787,29 +925,29 @@ def run_link(
                 pend[m] = tmp[k]
                 pend_t[m] = tmp_t[k]
                 m += 1
-            ms[M_NPEND] = m
-            ms[M_NEXT_SEQ] = next_seq + n_new
-            ms[M_QHEAD] = (ms[M_QHEAD] + n_new) % queue_cap
+            ms.n_pend = m
+            ms.next_seq = next_seq + n_new
+            ms.qhead = (ms.qhead + n_new) % queue_cap
             resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
             pos += 1
             hist[rate] += n
-            out[0] += n_ok * payload
-            out[1] += n_ok
-            out[2] += n
-            ms[M_QUEUE] -= n_ok
+            out.delivered_bytes += n_ok * payload
+            out.delivered_mpdus += n_ok
+            out.mpdus_sent += n
+            ms.queue -= n_ok
             if resp_ok:
                 end = access + dur + sifs + (ba_dur[rate] if aggregate else ack_dur[rate])
-                ms[M_CW] = cw_min
+                ms.cw = cw_min
             else:
                 end = access + dur + sifs + slot + timeout_extra
-                ms[M_CW] = min(2 * (ms[M_CW] + 1) - 1, cw_max)
+                ms.cw = min(2 * (ms.cw + 1) - 1, cw_max)
                 if aggregate:
-                    ms[M_BAR_PENDING] = 1
-                    ms[M_BAR_RETRIES] = 0
-                    ms[M_BAR_N] = n
-                    ms[M_BAR_NOK] = n_ok
-                    ms[M_INFL_HEAD] = n_fail_retx
-                    ms[M_INFL_TAIL] = n_fail - n_fail_retx
+                    ms.bar_pending = 1
+                    ms.bar_retries = 0
+                    ms.bar_n = n
+                    ms.bar_nok = n_ok
+                    ms.infl_head = n_fail_retx
+                    ms.infl_tail = n_fail - n_fail_retx
             n_fin = 0
             n_new_exp = 0
             if resp_ok and aggregate and max_delay > 0.0:
@@ -820,36 +958,36 @@ def run_link(
                 # are reported (ReportFinalDataFailed) before the BlockAck itself.
                 n_fin = _expire_range(pend, pend_t, ms, 0, n_fail_retx, end, max_delay)
                 lo = n_fail_retx - n_fin + n_unsent
-                n_new_exp = _expire_range(pend, pend_t, ms, lo, ms[M_NPEND], end, max_delay)
-                out[5] += n_fin + n_new_exp
+                n_new_exp = _expire_range(pend, pend_t, ms, lo, ms.n_pend, end, max_delay)
+                out.dropped_by_age += n_fin + n_new_exp
                 if n_fin + n_new_exp > 0:
                     _schedule_bar(ms)
             if manager == MGR_MINSTREL:
                 if aggregate:
                     if resp_ok:
                         for _ in range(n_fin):
-                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
-                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, n_ok, n - n_ok, end)
+                            _report_final_failed(mst, end)
+                        _report_ampdu(mst, n_ok, n - n_ok, end)
                     else:
-                        _report_data_failed(ri, mi)
-                        _report_ampdu(ri, rf, mi, mf, gi, mcfg, sample_table, 0, n, end)
-                        if not mi[LONG_RETRY] < _count_retries(ri, mi):
+                        _report_data_failed(mst)
+                        _report_ampdu(mst, 0, n, end)
+                        if not st.long_retry < _count_retries(mst):
                             # Minstrel refuses further retransmission: the MPDUs are dropped.
-                            ms[M_QUEUE] -= n - n_ok
+                            ms.queue -= n - n_ok
                             _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
-                            ms[M_BAR_PENDING] = 0
-                            ms[M_INFL_HEAD] = 0
-                            ms[M_INFL_TAIL] = 0
-                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                            ms.bar_pending = 0
+                            ms.infl_head = 0
+                            ms.infl_tail = 0
+                            _report_final_failed(mst, end)
                 else:
                     if resp_ok:
-                        _report_data_ok(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                        _report_data_ok(mst, end)
                     else:
-                        _report_data_failed(ri, mi)
-                        if not mi[LONG_RETRY] < _count_retries(ri, mi):
-                            ms[M_QUEUE] -= 1 - n_ok
+                        _report_data_failed(mst)
+                        if not st.long_retry < _count_retries(mst):
+                            ms.queue -= 1 - n_ok
                             _drop_sent(pend, pend_t, ms, n_fail_retx, n_unsent, n_fail)
-                            _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                            _report_final_failed(mst, end)
         if max_delay > 0.0:
             if n_expired > 0:
                 _schedule_bar(ms)  # the BlockAckReq for this access's expired retransmissions
@@ -857,12 +995,12 @@ def run_link(
             # HasFramesToTransmit): retransmissions that expired meanwhile are reported then.
             n_fin = _expire_not_in_flight(pend, pend_t, ms, end, max_delay)
             if n_fin > 0:
-                out[5] += n_fin
+                out.dropped_by_age += n_fin
                 if manager == MGR_MINSTREL:
                     for _ in range(n_fin):
-                        _report_final_failed(ri, rf, mi, mf, gi, mcfg, sample_table, end)
+                        _report_final_failed(mst, end)
                 _schedule_bar(ms)
-        ts[T_NEXT] = end
-        ms[M_BACKOFF] = int(u[pos] * (ms[M_CW] + 1))
+        ms.t_next = end
+        ms.backoff = int(u[pos] * (ms.cw + 1))
         pos += 1
-        ms[M_RNG_POS] = pos
+        ms.rng_pos = pos

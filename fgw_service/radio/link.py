@@ -389,107 +389,98 @@ class Link:
             bar[r] = phy.non_ht_duration_s(d.BLOCK_ACK_REQ_BYTES, c_rate)
             perfect[r] = phy.minstrel_first_mpdu_time_s(m, d.MINSTREL_PACKET_LENGTH_BYTES)
             middle[r] = phy.minstrel_middle_mpdu_time_s(m, d.MINSTREL_PACKET_LENGTH_BYTES)
-        self._ampdu_dur = ampdu_dur
-        self._max_n = max_n
-        self._single = single
-        self._ctrl_idx = ctrl_idx
-        self._ba = ba
-        self._ack = ack
-        self._bar = bar
         self._data_rate = np.array([r.mcs.data_rate_bps for r in rates])
         self._mcs_of_rate = np.array([r.mcs.index for r in rates], dtype=np.int64)
-        self._hdr_grid, self._mpdu_grid, self._ctrl_grid = _grids(
-            self.error_model, (p.bandwidth_hz, p.short_guard_interval, p.spatial_streams), mpdu
+        self._grids = _core.ErrorGrids(
+            *_grids(
+                self.error_model, (p.bandwidth_hz, p.short_guard_interval, p.spatial_streams), mpdu
+            )
         )
         aifs = p.sifs_s + p.aifsn * p.slot_s
-        self._mac_cfg = np.array(
-            [
-                p.slot_s,
-                p.sifs_s,
-                aifs,
-                _BA_TIMEOUT_RX_START_S,
-                float(self.packet_bytes),
-                (
-                    self.packet_bytes * 8 / (self.offered_load_mbps * 1e6)
-                    if self.offered_load_mbps > 0
-                    else 0.0
-                ),
-                float(p.queue_packets),
-                float(p.cw_min),
-                float(p.cw_max),
-                p.queue_max_delay_s,
-            ]
-        )
         # Expected exchange time per rate at full aggregation (for the ideal manager).
-        nmax = max_n
-        self._ideal_den = (
-            ampdu_dur[np.arange(n_r), nmax] + aifs + p.cw_min / 2 * p.slot_s + p.sifs_s + ba
+        self._table = _core.RateTable(
+            ampdu_s=ampdu_dur,
+            single_s=single,
+            max_mpdus=max_n,
+            control_index=ctrl_idx,
+            block_ack_s=ba,
+            ack_s=ack,
+            bar_s=bar,
+            ideal_bits=max_n * self.packet_bytes * 8.0,
+            ideal_exchange_s=(
+                ampdu_dur[np.arange(n_r), max_n] + aifs + p.cw_min / 2 * p.slot_s + p.sifs_s + ba
+            ),
         )
-        self._ideal_num = nmax * self.packet_bytes * 8.0
-        # MAC state.
-        self._ms = np.zeros(_core.N_MS, dtype=np.int64)
-        self._ms[_core.M_CW] = p.cw_min
-        self._ts = np.zeros(_core.N_TS)
-        self._pend = np.zeros(_core.BA_WINDOW, dtype=np.int64)
-        self._pend_t = np.zeros(_core.BA_WINDOW)
-        self._qt = np.zeros(p.queue_packets)
-        self._ms[_core.M_BACKOFF] = int(self._rng.integers(0, p.cw_min, endpoint=True))
-        self._uniforms = self._rng.random(_RNG_BLOCK)
-        # Minstrel-HT state.
-        n_g = len(group_streams)
-        self._ri = np.zeros((_core.N_RI, n_r), dtype=np.int64)
-        self._rf = np.zeros((_core.N_RF, n_r))
-        self._rf[_core.F_PERFECT] = perfect
-        self._rf[_core.F_MIDDLE] = middle
-        self._mi = np.zeros(_core.N_MI, dtype=np.int64)
-        self._mi[_core.SAMPLE_COUNT] = 16
-        self._mi[_core.SAMPLE_TRIES] = 4
-        self._mi[_core.AVG_AMPDU_LEN] = 1
-        self._mf = np.zeros(1)
-        self._gi = np.zeros((_core.N_GI, n_g), dtype=np.int64)
-        self._gi[_core.G_STREAMS] = group_streams
-        self._mcfg = np.array(
-            [p.minstrel_update_interval_s, float(p.minstrel_ewma_level), p.slot_s, p.sifs_s + 68e-6]
-        )  # WifiPhy::GetBlockAckTxTime 68 us
-        self._sample_table = self._init_sample_table(p.minstrel_sample_columns)
-        _core.minstrel_init(
-            self._ri, self._rf, self._mi, self._mf, self._gi, self._mcfg, self._sample_table, 0.0
-        )
-        self._constant_rate = int(np.flatnonzero(self._mcs_of_rate == self.constant_mcs)[0])
         self._manager_kind = {
             "minstrel-ht": _core.MGR_MINSTREL,
             "ideal": _core.MGR_IDEAL,
             "constant": _core.MGR_CONSTANT,
         }[self.rate_manager]
+        mac_cfg = np.zeros(1, _core.MAC_CFG)
+        c = mac_cfg[0]
+        c["slot_s"] = p.slot_s
+        c["sifs_s"] = p.sifs_s
+        c["aifs_s"] = aifs
+        c["timeout_extra_s"] = _BA_TIMEOUT_RX_START_S
+        c["payload_bytes"] = self.packet_bytes
+        c["arrival_interval_s"] = (
+            self.packet_bytes * 8 / (self.offered_load_mbps * 1e6)
+            if self.offered_load_mbps > 0
+            else 0.0
+        )
+        c["queue_packets"] = p.queue_packets
+        c["cw_min"] = p.cw_min
+        c["cw_max"] = p.cw_max
+        c["max_delay_s"] = p.queue_max_delay_s
+        c["manager"] = self._manager_kind
+        c["constant_rate"] = int(np.flatnonzero(self._mcs_of_rate == self.constant_mcs)[0])
+        c["sample_aggregation"] = p.minstrel_aggregate_samples
+        self._mac = _core.mac_state(
+            mac_cfg, int(self._rng.integers(0, p.cw_min, endpoint=True))
+        )
+        self._uniforms = self._rng.random(_RNG_BLOCK)
+        # Minstrel-HT state.
+        minstrel_cfg = np.zeros(1, _core.MINSTREL_CFG)
+        m = minstrel_cfg[0]
+        m["update_interval_s"] = p.minstrel_update_interval_s
+        m["ewma_level"] = p.minstrel_ewma_level
+        m["slot_s"] = p.slot_s
+        m["ack_time_s"] = p.sifs_s + 68e-6  # WifiPhy::GetBlockAckTxTime 68 us
+        self._minstrel = _core.minstrel_state(
+            minstrel_cfg,
+            perfect,
+            middle,
+            np.asarray(group_streams, dtype=np.int64),
+            self._init_sample_table(p.minstrel_sample_columns),
+        )
+        _core.minstrel_init(self._minstrel, 0.0)
         self._clock_s = 0.0
         lam = d.SPEED_OF_LIGHT_M_S / p.friis_frequency_hz
-        self._friis_const_db = 20.0 * math.log10(4.0 * math.pi / lam) + 10.0 * math.log10(
+        channel_cfg = np.zeros(1, _core.CHANNEL_CFG)
+        ch = channel_cfg[0]
+        ch["eirp_dbm"] = p.tx_power_dbm + p.tx_gain_db + p.rx_gain_db
+        ch["friis_const_db"] = 20.0 * math.log10(4.0 * math.pi / lam) + 10.0 * math.log10(
             d.FRIIS_SYSTEM_LOSS
         )
-        self._eirp_dbm = p.tx_power_dbm + p.tx_gain_db + p.rx_gain_db
-        self._noise_dbm = propagation.noise_power_dbm(p.bandwidth_hz, p.noise_figure_db)
-        self._link_cfg = np.array(
-            [
-                self._eirp_dbm,
-                self._friis_const_db,
-                d.FRIIS_MIN_LOSS_DB,
-                self._noise_dbm,
-                0.0 if p.min_rssi_dbm is None else 1.0,
-                0.0 if p.min_rssi_dbm is None else float(p.min_rssi_dbm),
-                p.preamble_threshold_db,
-                _SNR_GRID_MIN_DB,
-            ]
-        )
+        ch["min_loss_db"] = d.FRIIS_MIN_LOSS_DB
+        ch["noise_dbm"] = propagation.noise_power_dbm(p.bandwidth_hz, p.noise_figure_db)
+        ch["preamble_detection"] = p.min_rssi_dbm is not None
+        ch["min_rssi_dbm"] = 0.0 if p.min_rssi_dbm is None else float(p.min_rssi_dbm)
+        ch["preamble_threshold_db"] = p.preamble_threshold_db
+        ch["grid_min_db"] = _SNR_GRID_MIN_DB
+        self._channel_cfg = channel_cfg
         self._buf_n = 0
         self._alloc(16)
 
     def _alloc(self, n: int) -> None:
         n_r = len(self._rate_list)
-        self._det = np.zeros(n, dtype=np.uint8)
-        self._p_hdr = np.zeros(n)
-        self._p_mpdu = np.zeros((n, n_r))
-        self._p_ctrl = np.zeros((n, len(d.BASIC_OFDM_RATES_BPS)))
-        self._ideal = np.zeros(n, dtype=np.int64)
+        self._channel = _core.Channel(
+            detected=np.zeros(n, dtype=np.uint8),
+            p_header_ok=np.zeros(n),
+            p_mpdu_ok=np.zeros((n, n_r)),
+            p_control_ok=np.zeros((n, len(d.BASIC_OFDM_RATES_BPS))),
+            ideal_rate=np.zeros(n, dtype=np.int64),
+        )
         self._buf_n = n
 
     def _init_sample_table(self, n_cols: int) -> NDArray[np.int64]:
@@ -514,7 +505,7 @@ class Link:
     def current_mcs(self) -> int:
         """The MCS the rate manager would use for the next data frame."""
         if self._manager_kind == _core.MGR_MINSTREL:
-            return int(self._mcs_of_rate[self._mi[_core.TXRATE]])
+            return int(self._mcs_of_rate[self._minstrel.station[0]["txrate"]])
         if self._manager_kind == _core.MGR_CONSTANT:
             return self.constant_mcs
         return -1
@@ -545,87 +536,46 @@ class Link:
         n = dist.size
         if self._buf_n < n:
             self._alloc(n)
-        det = self._det[:n]
-        p_hdr = self._p_hdr[:n]
-        p_mpdu = self._p_mpdu[:n]
-        p_ctrl = self._p_ctrl[:n]
-        ideal = self._ideal[:n]
+        channel = self._channel
+        if self._buf_n != n:
+            channel = _core.Channel(*(a[:n] for a in channel))
         snr_sum = _core.prepare_samples(
             dist,
-            self._link_cfg,
-            self._hdr_grid,
-            self._mpdu_grid,
-            self._ctrl_grid,
-            self._ideal_num,
-            self._ideal_den,
+            self._channel_cfg,
+            self._grids,
+            self._table,
             self._manager_kind == _core.MGR_IDEAL,
-            det,
-            p_hdr,
-            p_mpdu,
-            p_ctrl,
-            ideal,
+            channel,
         )
         t0 = self._clock_s
         t1 = t0 + dist.size * dt
-        out = np.zeros(6)
+        counters = np.zeros(1, _core.COUNTERS)
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
         while True:
             done = _core.run_link(
-                t0,
-                t1,
-                dt,
-                n,
-                det,
-                p_hdr,
-                p_mpdu,
-                p_ctrl,
-                ideal,
-                self._ampdu_dur,
-                self._single,
-                self._max_n,
-                self._ctrl_idx,
-                self._ba,
-                self._ack,
-                self._bar,
-                self._mac_cfg,
-                self._manager_kind,
-                self._constant_rate,
-                p.minstrel_aggregate_samples,
-                self._ri,
-                self._rf,
-                self._mi,
-                self._mf,
-                self._gi,
-                self._mcfg,
-                self._sample_table,
-                self._ms,
-                self._ts,
-                self._pend,
-                self._pend_t,
-                self._qt,
-                self._uniforms,
-                out,
-                hist,
+                t0, t1, dt, channel, self._table, self._mac, self._minstrel, self._uniforms,
+                counters, hist,
             )
             if done:
                 break
             self._uniforms = self._rng.random(_RNG_BLOCK)
-            self._ms[_core.M_RNG_POS] = 0
+            self._mac.state[0]["rng_pos"] = 0
         self._clock_s = t1
         n_mcs = 8 * p.spatial_streams
         mcs_hist = np.bincount(self._mcs_of_rate, weights=hist, minlength=n_mcs)
         duration = t1 - t0
-        delivered = int(out[0])
+        out = counters[0]
+        delivered = int(out["delivered_bytes"])
         return IntervalReport(
             duration_s=duration,
             delivered_bytes=delivered,
             throughput_mbps=delivered * 8.0 / duration / 1e6,
             mean_snr_db=snr_sum / n,
             mcs_histogram=tuple(int(x) for x in mcs_hist),
-            mpdus_sent=int(out[2]),
-            mpdus_delivered=int(out[1]),
-            exchanges=int(out[3]),
-            data_ppdus=int(out[4]),
-            dropped_by_age=int(out[5]),
+            mpdus_sent=int(out["mpdus_sent"]),
+            mpdus_delivered=int(out["delivered_mpdus"]),
+            exchanges=int(out["exchanges"]),
+            data_ppdus=int(out["data_ppdus"]),
+            dropped_by_age=int(out["dropped_by_age"]),
             mean_distance_m=float(dist.sum() / dist.size),
         )

@@ -190,15 +190,13 @@ def test_expired_retransmissions_book_phantom_successes_on_sample_rates():
     as a sample just before an MCS 1 BlockAck is booked against it. Without the queue lifetime
     nothing expires and MCS 2 never succeeds.
     """
-    from fgw_service.radio import _core
-
     def mcs2_successes(max_delay_s: float) -> list[int]:
         p = LinkParams(tx_power_dbm=16.0206, min_rssi_dbm=None, queue_max_delay_s=max_delay_s)
         out = []
         for seed in range(12):
             link = Link(p, error_model="yans", seed=seed)
             link.advance(np.full(100, 950.0), 0.1)
-            out.append(int(link._ri[_core.R_SUCC_HIST, 2]))
+            out.append(int(link._minstrel.rates["success_hist"][2]))
         return out
 
     with_lifetime = mcs2_successes(0.5)
