@@ -43,6 +43,7 @@ from pydantic import (
 
 from fgw_service.flight.settings import FlightLimits
 from fgw_service.radio import defaults as rd
+from fgw_service.radio import settings as rs
 from fgw_service.topology import Role, check_links, check_nodes
 
 _FLIGHT = FlightLimits()
@@ -142,27 +143,26 @@ class RadioSettings(_Strict):
     """Radio settings of a link; the top-level ``radio`` block holds the defaults of all links."""
 
     standard: Literal["802.11n"] = "802.11n"
-    channel_frequency_mhz: PositiveFloat = rd.CHANNEL_FREQUENCY_HZ / 1e6
+    channel_frequency_mhz: float = Field(**rs.CHANNEL_FREQUENCY.field(scale=1e-6))
     channel_width_mhz: Literal[20, 40] = int(rd.CHANNEL_WIDTH_HZ / 1e6)
     guard_interval_ns: Literal[400, 800] = round(rd.GUARD_INTERVAL_S * 1e9)
     spatial_streams: Literal[1, 2] = rd.SPATIAL_STREAMS
-    tx_power_dbm: float = Field(rd.TX_POWER_DBM, ge=-30, le=40)
-    tx_gain_dbi: float = Field(rd.TX_GAIN_DB, ge=-20, le=40)
-    rx_gain_dbi: float = Field(rd.RX_GAIN_DB, ge=-20, le=40)
-    noise_figure_db: float = Field(rd.RX_NOISE_FIGURE_DB, ge=0, le=30)
+    tx_power_dbm: float = Field(**rs.TX_POWER.field())
+    tx_gain_dbi: float = Field(**rs.TX_GAIN.field())
+    rx_gain_dbi: float = Field(**rs.RX_GAIN.field())
+    noise_figure_db: float = Field(**rs.NOISE_FIGURE.field())
     # the Friis model's own frequency, not the channel's (ns-3: 5.15 GHz whatever the channel)
-    friis_frequency_ghz: float = Field(rd.FRIIS_FREQUENCY_HZ / 1e9, gt=0.1, le=100)
+    friis_frequency_ghz: float = Field(**rs.FRIIS_FREQUENCY.field(scale=1e-9))
     # preamble detection's RSSI floor; null disables preamble detection (no cliff)
-    min_rssi_dbm: float | None = Field(rd.PREAMBLE_MIN_RSSI_DBM, ge=-150, le=0)
-    preamble_threshold_db: FiniteFloat = rd.PREAMBLE_DETECTION_THRESHOLD_DB
-    rate_manager: Literal["minstrel-ht", "ideal", "constant"] = "minstrel-ht"
-    constant_mcs: int | None = Field(None, ge=0, le=15)
-    error_model: Literal["table", "yans"] = "table"
-    offered_load_mbps: float = Field(rd.OFFERED_LOAD_MBPS, ge=0, le=1000)
-    packet_bytes: int = Field(rd.PACKET_BYTES, ge=64, le=2200)
-    max_ampdu_bytes: int = Field(rd.MAX_AMPDU_BYTES, ge=0, le=65535)
-    queue_packets: int = Field(rd.MAC_QUEUE_PACKETS, ge=1, le=100_000)
-
+    min_rssi_dbm: float | None = Field(**rs.MIN_RSSI.field())
+    preamble_threshold_db: float = Field(**rs.PREAMBLE_THRESHOLD.field())
+    rate_manager: Literal[rs.RATE_MANAGERS] = "minstrel-ht"  # type: ignore[valid-type]
+    constant_mcs: int | None = Field(**{**rs.CONSTANT_MCS.field(), "default": None})
+    error_model: Literal[rs.ERROR_MODELS] = "table"  # type: ignore[valid-type]
+    offered_load_mbps: float = Field(**rs.FLOW_OFFERED_LOAD.field())
+    packet_bytes: int = Field(**rs.PACKET_BYTES.field())
+    max_ampdu_bytes: int = Field(**rs.MAX_AMPDU.field())
+    queue_packets: int = Field(**rs.QUEUE_PACKETS.field())
     @model_validator(mode="after")
     def _constant_needs_mcs(self) -> RadioSettings:
         if self.rate_manager == "constant" and self.constant_mcs is None:

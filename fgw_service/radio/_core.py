@@ -584,61 +584,45 @@ def prepare_samples(dist, cfg_arr, grids, tab, want_ideal, ch):
     steps. The SNR is rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
     """
     cfg = cfg_arr[0]
-    eirp = cfg.eirp_dbm
-    const = cfg.friis_const_db
-    min_loss = cfg.min_loss_db
-    noise = cfg.noise_dbm
-    use_pd = cfg.preamble_detection
-    min_rssi = cfg.min_rssi_dbm
-    pd_thr = cfg.preamble_threshold_db
     grid0 = int(round(cfg.grid_min_db * 100.0))
-    hdr_grid = grids.header
-    mpdu_grid = grids.mpdu
-    ctrl_grid = grids.control
-    ideal_num = tab.ideal_bits
-    ideal_den = tab.ideal_exchange_s
-    det = ch.detected
-    p_hdr = ch.p_header_ok
-    p_mpdu = ch.p_mpdu_ok
-    p_ctrl = ch.p_control_ok
-    ideal = ch.ideal_rate
-    n_grid = hdr_grid.shape[0]
-    n_rates = mpdu_grid.shape[1]
-    n_ctrl = ctrl_grid.shape[1]
+    n_grid = grids.header.shape[0]
+    n_rates = grids.mpdu.shape[1]
+    n_ctrl = grids.control.shape[1]
     total = 0.0
     for i in range(dist.shape[0]):
         d = dist[i]
         if d > 0.0:
-            loss = 20.0 * np.log10(d) + const
-            if loss < min_loss:
-                loss = min_loss
+            loss = 20.0 * np.log10(d) + cfg.friis_const_db
+            if loss < cfg.min_loss_db:
+                loss = cfg.min_loss_db
         else:
-            loss = min_loss
-        rssi = eirp - loss
-        snr = rssi - noise
+            loss = cfg.min_loss_db
+        rssi = cfg.eirp_dbm - loss
+        snr = rssi - cfg.noise_dbm
         total += snr
-        if use_pd:
-            det[i] = 1 if (rssi >= min_rssi and snr >= pd_thr) else 0
+        if cfg.preamble_detection:
+            heard = rssi >= cfg.min_rssi_dbm and snr >= cfg.preamble_threshold_db
+            ch.detected[i] = 1 if heard else 0
         else:
-            det[i] = 1
+            ch.detected[i] = 1
         g = int(np.floor(snr * 100.0 + 0.5)) - grid0
         if g < 0:
             g = 0
         elif g >= n_grid:
             g = n_grid - 1
-        p_hdr[i] = hdr_grid[g]
+        ch.p_header_ok[i] = grids.header[g]
         best = 0
         best_v = -1.0
         for r in range(n_rates):
-            p_mpdu[i, r] = mpdu_grid[g, r]
+            ch.p_mpdu_ok[i, r] = grids.mpdu[g, r]
             if want_ideal:
-                v = mpdu_grid[g, r] * ideal_num[r] / ideal_den[r]
+                v = grids.mpdu[g, r] * tab.ideal_bits[r] / tab.ideal_exchange_s[r]
                 if v > best_v:
                     best_v = v
                     best = r
-        ideal[i] = best
+        ch.ideal_rate[i] = best
         for k in range(n_ctrl):
-            p_ctrl[i, k] = ctrl_grid[g, k]
+            ch.p_control_ok[i, k] = grids.control[g, k]
     return total
 
 
@@ -720,19 +704,7 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
     pend = mac.pend
     pend_t = mac.pend_t
     qt = mac.arrival_t
-    det = ch.detected
-    p_hdr_ok = ch.p_header_ok
-    p_mpdu_ok = ch.p_mpdu_ok
-    p_ctrl_ok = ch.p_control_ok
-    ideal_rate = ch.ideal_rate
-    n_samples = det.shape[0]
-    ampdu_dur = tab.ampdu_s
-    single_dur = tab.single_s
-    max_n = tab.max_mpdus
-    ctrl_idx = tab.control_index
-    ba_dur = tab.block_ack_s
-    ack_dur = tab.ack_s
-    bar_dur = tab.bar_s
+    n_samples = ch.detected.shape[0]
     slot = cfg.slot_s
     sifs = cfg.sifs_s
     aifs = cfg.aifs_s
@@ -805,7 +777,7 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
             rate = st.txrate
             aggregate = st.is_sampling == 0 or sample_aggregation
         elif manager == MGR_IDEAL:
-            rate = ideal_rate[s]
+            rate = ch.ideal_rate[s]
             aggregate = True
         else:
             rate = constant_rate
@@ -818,14 +790,15 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
                 _report_final_failed(mst, access)
         u = uniforms
         pos = ms.rng_pos
-        c = ctrl_idx[rate]
+        c = tab.control_index[rate]
         out.exchanges += 1
         if ms.bar_pending != 0:
             # BlockAckReq after a missed BlockAck (QosTxop UseExplicitBarAfterMissedBlockAck).
-            ok = det[s] != 0 and u[pos] < p_ctrl_ok[s, c] and u[pos + 1] < p_ctrl_ok[s, c]
+            p_ok = ch.p_control_ok[s, c]
+            ok = ch.detected[s] != 0 and u[pos] < p_ok and u[pos + 1] < p_ok
             pos += 2
             if ok:
-                end = access + bar_dur[rate] + sifs + ba_dur[rate]
+                end = access + tab.bar_s[rate] + sifs + tab.block_ack_s[rate]
                 ms.cw = cw_min
                 ms.bar_pending = 0
                 ms.bar_retries = 0
@@ -852,7 +825,7 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
                 if n_fin + n_tail_exp > 0:
                     _schedule_bar(ms)
             else:
-                end = access + bar_dur[rate] + sifs + slot + timeout_extra
+                end = access + tab.bar_s[rate] + sifs + slot + timeout_extra
                 ms.cw = min(2 * (ms.cw + 1) - 1, cw_max)
                 ms.bar_retries += 1
                 if manager == MGR_MINSTREL:
@@ -869,17 +842,17 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
             n_pend = ms.n_pend
             next_seq = ms.next_seq
             w_start = pend[0] if n_pend > 0 else next_seq
-            cap = max_n[rate] if aggregate else 1
+            cap = tab.max_mpdus[rate] if aggregate else 1
             n_retx = min(n_pend, cap)
             n_new = min(ms.queue - n_pend, w_start + BA_WINDOW - next_seq, cap - n_retx)
             if n_new < 0:
                 n_new = 0
             n = n_retx + n_new
-            dur = ampdu_dur[rate, n] if aggregate else single_dur[rate]
+            dur = tab.ampdu_s[rate, n] if aggregate else tab.single_s[rate]
             n_ok = 0
             n_fail = 0
-            if det[s] != 0 and u[pos] < p_hdr_ok[s]:
-                p = p_mpdu_ok[s, rate]
+            if ch.detected[s] != 0 and u[pos] < ch.p_header_ok[s]:
+                p = ch.p_mpdu_ok[s, rate]
                 if p >= 1.0:
                     n_ok = n
                 elif p > 0.0:
@@ -928,7 +901,7 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
             ms.n_pend = m
             ms.next_seq = next_seq + n_new
             ms.qhead = (ms.qhead + n_new) % queue_cap
-            resp_ok = n_ok > 0 and det[s] != 0 and u[pos] < p_ctrl_ok[s, c]
+            resp_ok = n_ok > 0 and ch.detected[s] != 0 and u[pos] < ch.p_control_ok[s, c]
             pos += 1
             hist[rate] += n
             out.delivered_bytes += n_ok * payload
@@ -936,7 +909,8 @@ def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, h
             out.mpdus_sent += n
             ms.queue -= n_ok
             if resp_ok:
-                end = access + dur + sifs + (ba_dur[rate] if aggregate else ack_dur[rate])
+                resp = tab.block_ack_s[rate] if aggregate else tab.ack_s[rate]
+                end = access + dur + sifs + resp
                 ms.cw = cw_min
             else:
                 end = access + dur + sifs + slot + timeout_extra

@@ -1,4 +1,4 @@
-"""Compare the link model with the ns-3 reference CSVs under ``tests/data/ns3/``.
+"""The link model's agreement with ns-3 reference CSVs (``tests/data/ns3/`` holds them).
 
 Reads each reference file's ``#`` header for the settings ns-3 ran with (transmit power, Friis
 frequency, preamble detection, rate manager, error model), runs the same link in the model and
@@ -8,15 +8,14 @@ reports the agreement against issue 3's targets:
   throughput within max(10 %, 1.5 Mbit/s) of ns-3's;
 * steps: the time to reach 90 % of the new steady level within a factor 1.5 of ns-3's.
 
-``python -m fgw_service.radio.calibration [DIR]`` prints the agreement table (Markdown) that
-``docs/radio.md`` carries.
+This module owns reading a reference and measuring the agreement; the tests assert on it. The
+report that ``docs/radio.md`` carries (Markdown table, figures) is ``tools/radio_calibration.py``.
 """
 
 from __future__ import annotations
 
 import csv
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -240,7 +239,8 @@ def compare_curve(ref: Reference, seconds: int = 10, warmup_s: int = 2, seed: in
     return CurveAgreement(ref.path.stem, dist, ns3, means, runs_by_point, stall)
 
 
-def _step_args(ref: Reference) -> dict[str, float]:
+def step_args(ref: Reference) -> dict[str, float]:
+    """The step-mode flags of a reference's command (``from_m``, ``to_m``, ``at_s``, ...)."""
     out = {}
     for key, name in (("fromM", "from_m"), ("toM", "to_m"), ("atS", "at_s"),
                       ("seconds", "seconds"), ("binS", "bin_s"), ("runs", "runs")):
@@ -324,7 +324,7 @@ def _run_time_and_level(rows: list[tuple[float, float]], at_s: float, bin_s: flo
 
 def compare_step(ref: Reference, runs: int = 10, seed: int = 1) -> StepAgreement:
     """Run the reference's step in the model (``runs`` seeds) and compare per-run times."""
-    a = _step_args(ref)
+    a = step_args(ref)
     bin_s = a.get("bin_s", 0.1)
     run_keys = sorted(k for k in ref.rows[0] if k.startswith("mbps_run"))
     if not run_keys:
@@ -398,7 +398,7 @@ class StaticAgreement:
 
 def compare_static(ref: Reference, runs: int = 100, seed: int = 1) -> StaticAgreement:
     """Run the reference's distance ``runs`` times in the model (fresh link per run)."""
-    a = _step_args(ref)
+    a = step_args(ref)
     warmup = a.get("at_s", 2.0)
     run_keys = sorted((k for k in ref.rows[0] if k.startswith("mbps_run")),
                       key=lambda k: int(k[len("mbps_run"):]))
@@ -409,143 +409,3 @@ def compare_static(ref: Reference, runs: int = 100, seed: int = 1) -> StaticAgre
                    rate_manager=ref.rate_manager, error_model=ref.error_model,
                    seed=seed + k)[0].mean_mbps for k in range(runs)]
     return StaticAgreement(ref.path.stem, a["from_m"], ns3, model)
-
-
-def markdown_table(directory: Path) -> str:
-    """The agreement table for every reference in ``directory``, as Markdown."""
-    lines = ["| reference | settings | distances | max abs error of the mean (Mbit/s) | "
-             "within target | notes (m) |", "| --- | --- | --- | --- | --- | --- |"]
-    step_lines = ["| reference | ns-3 t90 (s) | model t90 (s) | ratio | ns-3 level | "
-                  "model level | within x1.5 |", "| --- | --- | --- | --- | --- | --- | --- |"]
-    static_lines = ["| reference | distance | ns-3 runs | ns-3 mean (Mbit/s) | model mean, 100 "
-                    "runs | within target | every ns-3 outcome in the model |",
-                    "| --- | --- | --- | --- | --- | --- | --- |"]
-    for ref in find_references(directory):
-        p = ref.params
-        rssi = "off" if p.min_rssi_dbm is None else f"{p.min_rssi_dbm:g} dBm"
-        settings = (f"{p.tx_power_dbm:g} dBm, Friis {p.friis_frequency_hz / 1e9:g} GHz, "
-                    f"RSSI {rssi}, {ref.rate_manager}, {ref.error_model}")
-        if ref.kind == "curve":
-            ag = compare_curve(ref)
-            n_ok = len(ag.distances_m) - len(ag.failures)
-            notes = []
-            if ag.mode_matches:
-                notes.append("bimodal: " + ", ".join(f"{x:g}" for x in ag.mode_matches))
-            if ag.stalled:
-                notes.append("ns-3 stalled: " + ", ".join(f"{x:g}" for x in ag.stalled))
-            if ag.failures:
-                notes.append("outside: " + ", ".join(f"{x:g}" for x in ag.failures))
-            lines.append(f"| {ag.name} | {settings} | {ag.distances_m[0]:g}-"
-                         f"{ag.distances_m[-1]:g} m | {ag.max_abs_error_mbps:.2f} | "
-                         f"{n_ok}/{len(ag.distances_m)} | {'; '.join(notes)} |")
-        elif ref.kind == "static":
-            sa = compare_static(ref)
-            static_lines.append(f"| {sa.name} | {sa.distance_m:g} m | {len(sa.ns3_levels_mbps)} | "
-                                f"{sa.ns3_mean_mbps:.2f} | {sa.model_mean_mbps:.2f} | "
-                                f"{'yes' if sa.ok else 'no'} | "
-                                f"{'yes' if sa.outcomes_ok else 'no'} |")
-        else:
-            st = compare_step(ref)
-            step_lines.append(f"| {st.name} | {st.ns3_time_s:.1f} | {st.model_time_s:.1f} | "
-                              f"{st.ratio:.2f} | {st.ns3_level_mbps:.1f} | "
-                              f"{st.model_level_mbps:.1f} | {'yes' if st.ok else 'no'} |")
-    out = "\n".join(lines)
-    if len(step_lines) > 2:
-        out += "\n\n" + "\n".join(step_lines)
-    if len(static_lines) > 2:
-        out += "\n\n" + "\n".join(static_lines)
-    return out
-
-
-def plot_curves(directory: Path, out_png: Path) -> Path:
-    """Figure: model (mean of 5 seeds) against ns-3 for every curve reference; atomic write."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    refs = [r for r in find_references(directory) if r.kind == "curve"]
-    n = len(refs)
-    cols = 3
-    rows_n = max(1, (n + cols - 1) // cols)
-    fig, axes = plt.subplots(rows_n, cols, figsize=(4.2 * cols, 3.0 * rows_n), squeeze=False)
-    for ax, ref in zip(axes.flat, refs, strict=False):
-        ag = compare_curve(ref, extra_runs=0)
-        tol = [tolerance_mbps(v) for v in ag.ns3_mbps]
-        lo = [v - t for v, t in zip(ag.ns3_mbps, tol, strict=True)]
-        hi = [v + t for v, t in zip(ag.ns3_mbps, tol, strict=True)]
-        ax.fill_between(ag.distances_m, lo, hi, color="0.85", label="target band")
-        ax.plot(ag.distances_m, ag.ns3_mbps, "k.-", lw=1, label="ns-3 3.44")
-        ax.plot(ag.distances_m, ag.model_mbps, "r-", lw=1.2, label="model")
-        ax.set_title(ref.path.stem, fontsize=8)
-        ax.set_xlabel("distance (m)", fontsize=8)
-        ax.set_ylabel("Mbit/s", fontsize=8)
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_png.with_name(out_png.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(out_png)
-    return out_png
-
-
-def plot_steps(directory: Path, out_png: Path) -> Path | None:
-    """Figure: model (mean of 5 seeds) against ns-3 for every step reference; atomic write."""
-    refs = [r for r in find_references(directory) if r.kind == "step"]
-    if not refs:
-        return None
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(refs), figsize=(4.2 * len(refs), 3.0), squeeze=False)
-    for ax, ref in zip(axes.flat, refs, strict=True):
-        a = _step_args(ref)
-        acc = None
-        for k in range(5):
-            rows = step(ref.params, a["from_m"], a["to_m"], a["at_s"], a["seconds"],
-                        a.get("bin_s", 0.1), rate_manager=ref.rate_manager,
-                        error_model=ref.error_model, seed=1 + k)
-            v = np.array([x for _, x in rows])
-            acc = v if acc is None else acc + v
-        assert acc is not None
-        ax.plot([r["t_start_s"] for r in ref.rows], [r["mbps"] for r in ref.rows], "k-",
-                lw=1, label="ns-3 3.44 (5 runs)")
-        ax.plot([t for t, _ in rows], acc / 5, "r-", lw=1, label="model (5 seeds)")
-        ax.axvline(a["at_s"], color="0.6", lw=0.8)
-        ax.set_title(ref.path.stem, fontsize=8)
-        ax.set_xlabel("t (s)", fontsize=8)
-        ax.set_ylabel("Mbit/s", fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
-    tmp = out_png.with_name(out_png.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(out_png)
-    return out_png
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Print the agreement table; ``--plot DIR`` also writes the figures into DIR."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    plot_dir = None
-    if "--plot" in args:
-        i = args.index("--plot")
-        plot_dir = Path(args[i + 1])
-        del args[i:i + 2]
-    directory = Path(args[0]) if args else Path("tests/data/ns3")
-    print(markdown_table(directory))
-    if plot_dir is not None:
-        print(plot_curves(directory, plot_dir / "radio_curves.png"))
-        print(plot_steps(directory, plot_dir / "radio_steps.png"))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -37,9 +37,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core, phy, propagation
 from . import defaults as d
+from . import settings as S
 
-RATE_MANAGERS = ("minstrel-ht", "ideal", "constant")
-ERROR_MODELS = phy.ERROR_MODELS
+RATE_MANAGERS = S.RATE_MANAGERS
+ERROR_MODELS = S.ERROR_MODELS
 
 _SNR_GRID_MIN_DB = -30.0
 _SNR_GRID_MAX_DB = 80.0
@@ -93,15 +94,15 @@ class LinkParams:
             samples with full A-MPDUs: True (default) reproduces ns-3, False Minstrel's intent.
     """
 
-    tx_power_dbm: float = d.TX_POWER_DBM
-    tx_gain_db: float = d.TX_GAIN_DB
-    rx_gain_db: float = d.RX_GAIN_DB
-    friis_frequency_hz: float = d.FRIIS_FREQUENCY_HZ
-    channel_frequency_hz: float = d.CHANNEL_FREQUENCY_HZ
+    tx_power_dbm: float = S.TX_POWER.default  # type: ignore[assignment]
+    tx_gain_db: float = S.TX_GAIN.default  # type: ignore[assignment]
+    rx_gain_db: float = S.RX_GAIN.default  # type: ignore[assignment]
+    friis_frequency_hz: float = S.FRIIS_FREQUENCY.default  # type: ignore[assignment]
+    channel_frequency_hz: float = S.CHANNEL_FREQUENCY.default  # type: ignore[assignment]
     bandwidth_hz: float = d.CHANNEL_WIDTH_HZ
-    noise_figure_db: float = d.RX_NOISE_FIGURE_DB
-    min_rssi_dbm: float | None = d.PREAMBLE_MIN_RSSI_DBM
-    preamble_threshold_db: float = d.PREAMBLE_DETECTION_THRESHOLD_DB
+    noise_figure_db: float = S.NOISE_FIGURE.default  # type: ignore[assignment]
+    min_rssi_dbm: float | None = S.MIN_RSSI.default
+    preamble_threshold_db: float = S.PREAMBLE_THRESHOLD.default  # type: ignore[assignment]
     short_guard_interval: bool = False
     spatial_streams: int = d.SPATIAL_STREAMS
     slot_s: float = d.SLOT_S
@@ -109,45 +110,27 @@ class LinkParams:
     aifsn: int = d.BE_AIFSN
     cw_min: int = d.BE_CW_MIN
     cw_max: int = d.BE_CW_MAX
-    max_ampdu_bytes: int = d.MAX_AMPDU_BYTES
-    queue_packets: int = d.MAC_QUEUE_PACKETS
-    queue_max_delay_s: float = d.MAC_QUEUE_MAX_DELAY_S
+    max_ampdu_bytes: int = S.MAX_AMPDU.default  # type: ignore[assignment]
+    queue_packets: int = S.QUEUE_PACKETS.default  # type: ignore[assignment]
+    queue_max_delay_s: float = S.QUEUE_MAX_DELAY.default  # type: ignore[assignment]
     minstrel_update_interval_s: float = d.MINSTREL_UPDATE_INTERVAL_S
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
     minstrel_aggregate_samples: bool = True
 
     def __post_init__(self) -> None:
-        tx = _finite("tx_power_dbm", self.tx_power_dbm)
-        if not -100.0 <= tx <= 60.0:
-            raise ValueError(f"tx_power_dbm: must be within -100..60 dBm, got {tx}")
-        for name in ("tx_gain_db", "rx_gain_db"):
-            g = _finite(name, getattr(self, name))
-            if not -50.0 <= g <= 60.0:
-                raise ValueError(f"{name}: must be within -50..60 dB, got {g}")
-        for name in ("friis_frequency_hz", "channel_frequency_hz"):
-            f = _finite(name, getattr(self, name))
-            if not 1e6 <= f <= 1e12:
-                raise ValueError(f"{name}: must be within 1 MHz..1 THz, got {f}")
+        for setting in _CHECKED:
+            value = getattr(self, setting.name)
+            if not (setting is S.MIN_RSSI and value is None):
+                setting.check(value)
         bw = _finite("bandwidth_hz", self.bandwidth_hz)
         if bw not in (20e6, 40e6):
             raise ValueError(f"bandwidth_hz: 802.11n supports 20e6 or 40e6 Hz, got {bw}")
-        nf = _finite("noise_figure_db", self.noise_figure_db)
-        if not 0.0 <= nf <= 50.0:
-            raise ValueError(f"noise_figure_db: must be within 0..50 dB, got {nf}")
-        if self.min_rssi_dbm is not None:
-            r = _finite("min_rssi_dbm", self.min_rssi_dbm)
-            if not -200.0 <= r <= 30.0:
-                raise ValueError(f"min_rssi_dbm: must be within -200..30 dBm or None, got {r}")
-        _finite("preamble_threshold_db", self.preamble_threshold_db)
         for name in ("short_guard_interval", "minstrel_aggregate_samples"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name}: expected a bool")
         if self.spatial_streams not in (1, 2) or isinstance(self.spatial_streams, bool):
             raise ValueError(f"spatial_streams: must be 1 or 2, got {self.spatial_streams}")
-        qd = _finite("queue_max_delay_s", self.queue_max_delay_s)
-        if not 0.0 <= qd <= 3600.0:
-            raise ValueError(f"queue_max_delay_s: must be within 0..3600 s, got {qd}")
         for name in ("slot_s", "sifs_s", "minstrel_update_interval_s"):
             v = _finite(name, getattr(self, name))
             if not 0.0 < v < 10.0:
@@ -156,8 +139,6 @@ class LinkParams:
             ("aifsn", 1, 15),
             ("cw_min", 1, 32767),
             ("cw_max", 1, 32767),
-            ("max_ampdu_bytes", 0, 1048575),
-            ("queue_packets", 1, 1_000_000),
             ("minstrel_ewma_level", 0, 100),
             ("minstrel_sample_columns", 1, 64),
         ):
@@ -196,6 +177,13 @@ class LinkParams:
         return propagation.rx_power_dbm(
             distance_m, self.tx_power_dbm, self.tx_gain_db, self.rx_gain_db, self.friis_frequency_hz
         )
+
+
+#: The LinkParams fields whose bounds live in :mod:`.settings`.
+_CHECKED = (
+    S.TX_POWER, S.TX_GAIN, S.RX_GAIN, S.FRIIS_FREQUENCY, S.CHANNEL_FREQUENCY, S.NOISE_FIGURE,
+    S.MIN_RSSI, S.PREAMBLE_THRESHOLD, S.MAX_AMPDU, S.QUEUE_PACKETS, S.QUEUE_MAX_DELAY,
+)
 
 
 @dataclass(frozen=True)
@@ -299,9 +287,9 @@ class Link:
         rate_manager: str = "minstrel-ht",
         error_model: str = "table",
         seed: int | np.random.Generator | None = 0,
-        offered_load_mbps: float = d.OFFERED_LOAD_MBPS,
-        packet_bytes: int = d.PACKET_BYTES,
-        constant_mcs: int = 7,
+        offered_load_mbps: float = S.LINK_OFFERED_LOAD.default,  # type: ignore[assignment]
+        packet_bytes: int = S.PACKET_BYTES.default,  # type: ignore[assignment]
+        constant_mcs: int = S.CONSTANT_MCS.default,  # type: ignore[assignment]
     ) -> None:
         if params is None:
             params = LinkParams()
@@ -317,15 +305,9 @@ class Link:
                 f"error_model: unknown error model {error_model!r}; choose from "
                 f"{', '.join(ERROR_MODELS)}"
             )
-        load = _finite("offered_load_mbps", offered_load_mbps)
-        if not 0.0 <= load <= 10_000.0:
-            raise ValueError(f"offered_load_mbps: must be within 0..10000, got {load}")
-        if isinstance(packet_bytes, bool) or not isinstance(packet_bytes, (int, np.integer)):
-            raise TypeError("packet_bytes: expected an integer")
-        if not 1 <= packet_bytes <= 2200:
-            raise ValueError(f"packet_bytes: must be within 1..2200 bytes, got {packet_bytes}")
-        if isinstance(constant_mcs, bool) or not isinstance(constant_mcs, (int, np.integer)):
-            raise TypeError("constant_mcs: expected an integer")
+        load = S.LINK_OFFERED_LOAD.check(offered_load_mbps)
+        S.PACKET_BYTES.check(packet_bytes)
+        S.CONSTANT_MCS.check(constant_mcs)
         if not 0 <= constant_mcs < 8 * params.spatial_streams:
             raise ValueError(
                 f"constant_mcs: must be within 0..{8 * params.spatial_streams - 1},"
@@ -411,6 +393,8 @@ class Link:
                 ampdu_dur[np.arange(n_r), max_n] + aifs + p.cw_min / 2 * p.slot_s + p.sifs_s + ba
             ),
         )
+        self._ampdu_dur = self._table.ampdu_s  # A-MPDU duration [rate, n], s
+        self._max_n = self._table.max_mpdus  # MPDUs per A-MPDU per rate
         self._manager_kind = {
             "minstrel-ht": _core.MGR_MINSTREL,
             "ideal": _core.MGR_IDEAL,

@@ -29,8 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import defaults as d
 from . import ns3_tables
-
-ERROR_MODELS = ("table", "yans")
+from .settings import ERROR_MODELS
 
 # Per-MCS (0-7, one stream) modulation: bits per subcarrier symbol and code rate (num, den).
 _MOD_BITS = (1, 2, 2, 4, 4, 6, 6, 6)
