@@ -232,6 +232,16 @@ class Minstrel(NamedTuple):
     sample_table: np.ndarray  # [N_RATES, columns]
 
 
+def plain(state: tuple) -> tuple:
+    """The fields of a named tuple as a plain tuple, for calls from Python into the kernel.
+
+    numba types a plain tuple of arrays about five times faster than a named one (measured:
+    13 us against 69 us for the arguments of :func:`run_link`), which matters at one call per
+    simulated second; the kernel names the fields again on entry (``Channel(*ch_t)``).
+    """
+    return tuple(state)
+
+
 def minstrel_state(
     cfg: np.ndarray, perfect_s: np.ndarray, middle_s: np.ndarray, group_streams: np.ndarray,
     sample_table: np.ndarray,
@@ -577,12 +587,16 @@ def minstrel_init(m, now):
 # Per-sample channel state
 # ------------------------------------------------------------------------------------------
 @njit(cache=True)
-def prepare_samples(dist, cfg_arr, grids, tab, want_ideal, ch):
-    """Fill the :class:`Channel` arrays ``ch`` from the distances; returns the sum of the SNRs.
+def prepare_samples(dist, cfg_arr, grids_t, tab_t, want_ideal, ch_t):
+    """Fill the :class:`Channel` arrays ``ch_t`` from the distances; returns the sum of the SNRs.
 
-    ``cfg_arr``: one :data:`CHANNEL_CFG` record; ``grids``: :class:`ErrorGrids` on 0.01 dB
-    steps. The SNR is rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
+    ``cfg_arr``: one :data:`CHANNEL_CFG` record; ``grids_t``: :class:`ErrorGrids` on 0.01 dB
+    steps; ``tab_t``: :class:`RateTable` (each named or plain, see :func:`plain`). The SNR is
+    rounded to 0.01 dB as ns-3's TableBasedErrorRateModel does.
     """
+    grids = ErrorGrids(*grids_t)
+    tab = RateTable(*tab_t)
+    ch = Channel(*ch_t)
     cfg = cfg_arr[0]
     grid0 = int(round(cfg.grid_min_db * 100.0))
     n_grid = grids.header.shape[0]
@@ -690,14 +704,19 @@ def _record_fail(tmp, tmp_t, i, k, n_retx, pend, pend_t, next_seq, qt, qhead, qu
 
 
 @njit(cache=True)
-def run_link(t_start, t_end, sample_dt, ch, tab, mac, mst, uniforms, counters, hist):
+def run_link(t_start, t_end, sample_dt, ch_t, tab_t, mac_t, mst_t, uniforms, counters, hist):
     """Advance the link from its current time to ``t_end``; returns 1 when done, 0 for refill.
 
-    ``ch``: :class:`Channel` of the samples (each ``sample_dt`` long from ``t_start``); ``tab``:
-    :class:`RateTable`; ``mac``: :class:`Mac`; ``mst``: :class:`Minstrel` (used when the
-    manager is Minstrel-HT); ``uniforms``: the block of uniform numbers; ``counters``: one
+    ``ch_t``: :class:`Channel` of the samples (each ``sample_dt`` long from ``t_start``);
+    ``tab_t``: :class:`RateTable`; ``mac_t``: :class:`Mac`; ``mst_t``: :class:`Minstrel` (used
+    when the manager is Minstrel-HT), each a named tuple or a plain tuple of its fields (see
+    :func:`plain`); ``uniforms``: the block of uniform numbers; ``counters``: one
     :data:`COUNTERS` record, added to; ``hist``: MPDUs transmitted per rate index, added to.
     """
+    ch = Channel(*ch_t)
+    tab = RateTable(*tab_t)
+    mac = Mac(*mac_t)
+    mst = Minstrel(*mst_t)
     cfg = mac.cfg[0]
     ms = mac.state[0]
     out = counters[0]

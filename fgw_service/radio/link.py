@@ -438,6 +438,11 @@ class Link:
             self._init_sample_table(p.minstrel_sample_columns),
         )
         _core.minstrel_init(self._minstrel, 0.0)
+        # the kernel's arguments as plain tuples (fast to type; the kernel names them again)
+        self._grids_t = _core.plain(self._grids)
+        self._table_t = _core.plain(self._table)
+        self._mac_t = _core.plain(self._mac)
+        self._minstrel_t = _core.plain(self._minstrel)
         self._clock_s = 0.0
         lam = d.SPEED_OF_LIGHT_M_S / p.friis_frequency_hz
         channel_cfg = np.zeros(1, _core.CHANNEL_CFG)
@@ -465,6 +470,7 @@ class Link:
             p_control_ok=np.zeros((n, len(d.BASIC_OFDM_RATES_BPS))),
             ideal_rate=np.zeros(n, dtype=np.int64),
         )
+        self._channel_t = _core.plain(self._channel)
         self._buf_n = n
 
     def _init_sample_table(self, n_cols: int) -> NDArray[np.int64]:
@@ -520,14 +526,14 @@ class Link:
         n = dist.size
         if self._buf_n < n:
             self._alloc(n)
-        channel = self._channel
+        channel = self._channel_t
         if self._buf_n != n:
-            channel = _core.Channel(*(a[:n] for a in channel))
+            channel = tuple(a[:n] for a in channel)
         snr_sum = _core.prepare_samples(
             dist,
             self._channel_cfg,
-            self._grids,
-            self._table,
+            self._grids_t,
+            self._table_t,
             self._manager_kind == _core.MGR_IDEAL,
             channel,
         )
@@ -537,8 +543,8 @@ class Link:
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
         while True:
             done = _core.run_link(
-                t0, t1, dt, channel, self._table, self._mac, self._minstrel, self._uniforms,
-                counters, hist,
+                t0, t1, dt, channel, self._table_t, self._mac_t, self._minstrel_t,
+                self._uniforms, counters, hist,
             )
             if done:
                 break
