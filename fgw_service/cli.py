@@ -8,30 +8,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
 
 import yaml
 
 from fgw_service import __version__
+from fgw_service.cliargs import (
+    EXIT_USAGE,
+    Parser,
+    UsageError,
+    non_negative_int,
+    out_dir,
+    positive_int,
+)
 from fgw_service.config import ConfigError, Scenario, load_scenario
 
 PROG = "fgw-service"
-EXIT_USAGE = 2
-
-
-class UsageError(Exception):
-    """Bad input from the command line: printed as one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line (no usage dump) with exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 # --- check ------------------------------------------------------------------------------------
@@ -85,29 +81,20 @@ def _add_check(sub: argparse._SubParsersAction) -> None:
 
 
 # --- train, evaluate, sweep ------------------------------------------------------------------
-def _int_at_least(low: int) -> Callable[[str], int]:
-    """An argparse type: an integer >= ``low``, else a one-line error naming the value."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
-        return value
-
-    return parse
-
-
-_positive_int = _int_at_least(1)
-_non_negative_int = _int_at_least(0)
-
-
 def _cmd_train(args: argparse.Namespace) -> int:
-    from fgw_service.policy.train import train
+    from fgw_service.policy.train import latest_checkpoint, train
 
     scenario = load_scenario(args.config)
+    if args.resume:
+        latest = latest_checkpoint(args.out)
+        if latest is None:
+            print(
+                f"{PROG} train: --resume: {Path(args.out) / 'checkpoints'} holds no checkpoint "
+                "(step_<N>.zip); training from scratch",
+                file=sys.stderr,
+            )
+        else:
+            print(f"{PROG} train: resuming from {latest[1]} (step {latest[0]})", file=sys.stderr)
     command = ["fgw-service", *sys.argv[1:]] if args.command_line is None else args.command_line
     summary = train(
         scenario,
@@ -135,35 +122,70 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--timesteps", type=_positive_int, help="total env steps (config's default)")
-    p.add_argument("--seed", type=_non_negative_int, help="training seed (config's default)")
-    p.add_argument("--n-envs", type=_positive_int, help="parallel envs (config's default)")
+    p.add_argument("--timesteps", type=positive_int, help="total env steps (config's default)")
+    p.add_argument("--seed", type=non_negative_int, help="training seed (config's default)")
+    p.add_argument("--n-envs", type=positive_int, help="parallel envs (config's default)")
     p.add_argument("--resume", action="store_true", help="continue from DIR's newest checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--command-line", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     p.set_defaults(func=_cmd_train)
 
 
+def _length(text: str) -> float | str:
+    """An argparse type for ``--length-s``: ``steady`` or seconds (>= the 20-s window)."""
+    if text == "steady":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 20):
+        raise argparse.ArgumentTypeError(
+            f"expected 'steady' or a number of seconds >= 20, got {text!r}"
+        )
+    return value
+
+
+def _methods(text: str) -> list[str]:
+    """An argparse type for ``--methods``: a comma-separated list of known methods."""
+    from fgw_service.policy.evaluate import METHODS
+
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in names if m not in METHODS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"expected methods among {', '.join(METHODS)}, got {text!r}"
+        )
+    return names
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
+    if args.suite is not None:
+        return _evaluate_suite(args)
+    if args.config is None:
+        raise SystemExit("fgw-service evaluate: give a scenario CONFIG or --suite DIR")
     from fgw_service.policy.evaluate import evaluate
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
+    from fgw_service.progress import Bar, Progress
 
     scenario = load_scenario(args.config)
     model, path = None, None
-    if not args.no_policy:
+    if not args.no_policy and (args.methods is None or "policy" in args.methods):
         path = args.policy or shipped_policy(scenario.name)
-        model = load_policy(path)
-    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+        model = load_policy(path, scenario)
+    say = Progress() if args.quiet else Bar()
     metrics = evaluate(
         scenario,
         args.out,
         model=model,
         policy_path=None if path is None else str(path),
         episodes=args.episodes,
-        seed=args.seed,
+        seed=args.first_seed,
         progress=say,
         flown_oracle=not args.no_flown_oracle,
+        length_s=args.length_s,
+        methods=args.methods,
     )
     oracle_min = metrics["oracle"]["min_throughput_mbps"]
     print(f"oracle cell {metrics['oracle']['cell_m']}: min throughput {oracle_min:.2f} Mbit/s")
@@ -173,52 +195,138 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             f"flown oracle cell {flown['cell_m']}: min throughput "
             f"{flown['min_throughput_mbps']:.2f} Mbit/s"
         )
+    seeds = metrics["seeds"]
+    which = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
+    print(
+        f"{which}, episodes of {metrics['length_s']:g} s; last-20 s minimum "
+        "throughput at each horizon: " + ", ".join(
+            f"{h} (t = {end:g} s)" for h, end in metrics["horizons"].items()
+        )
+    )
     for method, m in metrics["summary"].items():
         t90 = m["seconds_to_90pct_oracle"]
+        at = "; ".join(
+            f"{h} {v['last20s_min_throughput_mbps']:.2f} Mbit/s "
+            f"({v['fraction_of_oracle']:.0%} of oracle)"
+            for h, v in m["horizons"].items()
+        )
         last = m["last20s_min_throughput_mbps"]
         of_flown = (
-            f", {last / flown['min_throughput_mbps']:.0%} of flown oracle"
+            f", {last / flown['min_throughput_mbps']:.0%} of flown oracle at the end"
             if flown is not None and flown["min_throughput_mbps"] > 0
             else ""
         )
+        reach = "never reached" if t90 is None else f"reached after {t90:.0f} s"
         print(
-            f"{method:>10}: last-20 s min throughput {last:.2f} Mbit/s "
-            f"({last / oracle_min:.0%} of oracle{of_flown}), "
-            f"90 % of oracle after {'never' if t90 is None else f'{t90:.0f} s'}, "
+            f"{method:>10}: {at}{of_flown}; 90 % of oracle {reach}, "
             f"flew {m['distance_flown_m']:.0f} m"
         )
     print(f"wrote {Path(args.out) / 'metrics.json'} and figures")
     return 0
 
 
+def _evaluate_suite(args: argparse.Namespace) -> int:
+    from fgw_service.jobs import make_backend
+    from fgw_service.policy.scenarios import HELDOUT_SUITE, heldout_suite, load_suite
+    from fgw_service.policy.suite import evaluate_suite
+
+    if args.config is not None:
+        raise SystemExit("fgw-service evaluate: give either a scenario CONFIG or --suite DIR")
+    directory = heldout_suite() if args.suite == HELDOUT_SUITE else Path(args.suite)
+    files = [path for path, _scenario in load_suite(directory)]
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    length = "steady" if args.length_s is None else args.length_s
+    backend = make_backend(args.workers, args.ray)
+
+    def progress(name: str, done: int, total: int) -> None:
+        if not args.quiet:
+            print(f"[{done}/{total}] {name}", file=sys.stderr)
+
+    suite = evaluate_suite(
+        files,
+        args.out,
+        seeds,
+        length_s=length,
+        methods=args.methods,
+        policy_path=args.policy,
+        flown_oracle=False,
+        backend=backend,
+        progress=progress,
+    )
+    for h, agg in suite["summary"].items():
+        parts = [
+            f"{m} {v['mean_fraction_of_oracle']:.1%} (worst {v['worst_fraction_of_oracle']:.1%})"
+            for m, v in agg.items()
+        ]
+        print(f"{h}: mean share of the fresh oracle over {len(files)} scenarios: "
+              + ", ".join(parts))
+    out = Path(args.out)
+    print(f"wrote {out / 'suite.json'}, {out / 'suite.md'} and {out / 'scenarios'}/*/metrics.json")
+    return 0
+
+
 def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate",
-        help="fly the policy and the paper's baselines against the oracle",
-        description="Evaluate a policy (default: the shipped one for the scenario) and the "
-        "scenario's baselines under the same seeds; write metrics.json and PNG figures to DIR.",
+        help="fly the policy, the paper's baselines and relock against the oracle",
+        description="Evaluate a policy (default: the shipped one for the scenario), every paper "
+        "baseline that applies and the closed-loop relock controller under the same seeds; write "
+        "metrics.json and PNG figures to DIR. With --suite, every scenario of a suite directory "
+        "('heldout': the held-out suite in the package), at the steady-state horizon by default; "
+        "writes suite.json, suite.md and each scenario's metrics.json.",
     )
-    p.add_argument("config", help="scenario YAML file")
-    p.add_argument("--policy", metavar="MODEL", help="a model.zip from fgw-service train")
+    p.add_argument("config", nargs="?", help="scenario YAML file (or --suite DIR)")
+    p.add_argument("--suite", metavar="DIR", help="a directory of scenario files, or 'heldout'")
+    p.add_argument(
+        "--policy",
+        metavar="MODEL",
+        help="a model.zip from fgw-service train (default: the scenario's shipped policy)",
+    )
     p.add_argument("--no-policy", action="store_true", help="evaluate the baselines only")
-    p.add_argument("--episodes", type=_positive_int, default=1, help="episodes per method")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="first evaluation seed")
+    p.add_argument(
+        "--methods",
+        type=_methods,
+        metavar="LIST",
+        help="comma-separated methods among policy, equal_snr, midpoint, centroid, relock "
+        "(default: the policy when there is one, every applicable baseline, relock)",
+    )
+    p.add_argument("--episodes", type=positive_int, default=1,
+                   help="episodes (seeds) per method")
+    p.add_argument("--first-seed", "--seed", dest="first_seed", type=non_negative_int,
+                   default=0, help="first evaluation seed")
+    p.add_argument(
+        "--length-s",
+        type=_length,
+        metavar="S",
+        help="episode length in seconds, or 'steady' for the scenario's steady-state horizon "
+        "(default: the paper's episode.length_s; with --suite: steady); figures are read at the "
+        "paper's horizon and at the end",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument(
         "--no-flown-oracle",
         action="store_true",
         help="skip the flown oracle (the best cell a straight flight reaches, links' memory "
-        "included; adds a screen and a few env episodes per evaluation seed)",
+        "included; adds a screen and a few env episodes per evaluation seed; never in --suite)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.add_argument("--workers", type=positive_int, default=1,
+                   help="--suite: local worker processes")
+    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
+                   help="--suite: run on Ray (a local Ray, or the cluster at ADDRESS)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.set_defaults(func=_cmd_evaluate)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fgw_service.policy.sweep import run_sweep
+    from fgw_service.progress import Bar, Progress
 
-    result = run_sweep(load_scenario(args.config), args.out, seed=args.seed)
-    print(f"swept {len(result['rows'])} positions: wrote {Path(args.out)}/sweep.csv and figures")
+    scenario = load_scenario(args.config)
+    progress = Progress() if args.quiet else Bar()
+    result = run_sweep(scenario, args.out, seed=args.seed, progress=progress)
+    print(f"swept {len(result['rows'])} positions; wrote:")
+    for path in result["files"]:
+        print(f"  {path}")
     return 0
 
 
@@ -231,8 +339,71 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file with a 'sweep' block")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="radio seed")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="radio seed")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+
+
+# --- replay --------------------------------------------------------------------------------
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from fgw_service.policy.replay import Ns3NotInstalled, replay, report_markdown
+
+    say = (lambda _m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    try:
+        rep = replay(
+            args.dir,
+            runs=args.runs,
+            jobs=args.jobs,
+            binary=args.ns3,
+            methods=args.method,
+            seeds=args.seeds,
+            progress=say,
+        )
+    except Ns3NotInstalled as exc:
+        raise UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"{PROG} replay: error: {exc}", file=sys.stderr)
+        return 1
+    print(report_markdown(rep), end="")
+    print(
+        f"wrote {Path(args.dir) / 'ns3' / 'report.json'} and report.md "
+        f"({rep['replay_wall_s']:.0f} s)"
+    )
+    return 0
+
+
+def _seed_list(text: str) -> list[int]:
+    try:
+        if "-" in text:
+            lo, hi = (int(v) for v in text.split("-"))
+            return list(range(lo, hi + 1))
+        return [int(v) for v in text.split(",")]
+    except ValueError:
+        message = f"expected seeds like 0-5 or 0,3,7, got {text!r}"
+        raise argparse.ArgumentTypeError(message) from None
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="replay an evaluation's flights in ns-3 and compare its figures with the model's",
+        description="Fly every flight of an evaluation (DIR from fgw-service evaluate, with "
+        "flights.json.gz) again in ns-3 3.44 (the harness of tools/ns3, which must be built), "
+        "with every node where it was at each sample; write DIR/ns3/report.json and report.md. "
+        "Resumable: flights already replayed are not run again.",
+    )
+    p.add_argument("dir", metavar="DIR", help="an evaluate output directory")
+    p.add_argument("--runs", type=positive_int, default=5, help="ns-3 runs per flight")
+    p.add_argument("--jobs", type=positive_int, default=1, help="ns-3 processes at a time")
+    p.add_argument("--method", action="append", help="replay only this method (repeatable)")
+    p.add_argument("--seeds", type=_seed_list, help="replay only these seeds: 0-5 or 0,3,7")
+    p.add_argument(
+        "--ns3",
+        metavar="BINARY",
+        help="the harness (default: $NS3_REFERENCE, else tools/ns3/build/ns3-reference)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_replay)
 
 
 # --- scenarios ------------------------------------------------------------------------------
@@ -260,23 +431,27 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
         description="Scenario files drawn from the distribution that the controllers and the "
         "general policy are measured on (fgw_service/policy/scenarios.py, docs/evaluation.md).",
     )
-    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser,
-                               required=True)
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=Parser, required=True)
     g = actions.add_parser(
         "generate",
         help="write N valid scenario files",
         description="Draw N scenarios with a seed (same seed, same files) and write them as "
         "DIR/PREFIX-SEED-K.yaml; each one is loaded back as `check` does.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    g.add_argument("--count", type=_positive_int, default=10, help="how many scenarios")
-    g.add_argument("--seed", type=_non_negative_int, default=0, help="the draw's seed")
+    g.add_argument("--count", type=positive_int, default=10, help="how many scenarios")
+    g.add_argument("--seed", type=non_negative_int, default=0, help="the draw's seed")
     g.add_argument("--out", required=True, metavar="DIR", help="output directory")
     g.add_argument("--prefix", default="gen", help="file and scenario name prefix")
-    g.add_argument("--stratified", action="store_true",
-                   help="cycle through every FAP count and traffic mode instead of drawing them")
-    g.add_argument("--heldout", action="store_true",
-                   help="allow the held-out suite's seed (docs/evaluation.md)")
+    g.add_argument(
+        "--stratified",
+        action="store_true",
+        help="cycle through every FAP count and traffic mode instead of drawing them",
+    )
+    g.add_argument(
+        "--heldout",
+        action="store_true",
+        help="allow the held-out suite's seed (docs/evaluation.md)",
+    )
     g.set_defaults(func=_cmd_scenarios_generate)
 
 
@@ -287,19 +462,25 @@ def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
     from fgw_service.service.cli import register as add_service
 
     return [
-        _add_check, add_radio, _add_train, _add_evaluate, _add_sweep, _add_scenarios,
+        _add_check,
+        add_radio,
+        _add_train,
+        _add_evaluate,
+        _add_replay,
+        _add_sweep,
+        _add_scenarios,
         add_service,
     ]
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fgw-service`` argument parser with every subcommand that exists."""
-    parser = _Parser(
+    parser = Parser(
         prog=PROG,
         description="Rate-adaptation-aware positioning of Flying Gateway relay drones.",
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for register in _registrars():
         register(sub)
     return parser
@@ -314,6 +495,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     try:
+        if isinstance(getattr(args, "out", None), str):
+            out_dir(args.out)  # every --out is made, or refused in one line, before any work
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
         if os.environ.get("FGW_DEBUG"):

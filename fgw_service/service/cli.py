@@ -3,29 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
+from fgw_service.cliargs import positive_float as _positive_float
+
 __all__ = ["register"]
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from fgw_service.config import load_scenario
     from fgw_service.policy.shipped import shipped_policy
     from fgw_service.policy.train import load_policy
-    from fgw_service.service.run import endpoints_for, run_service, signing_key_for
+    from fgw_service.service.record import check_record_free
+    from fgw_service.service.run import RECORD_NAME, endpoints_for, run_service, signing_key_for
 
+    check_record_free(Path(args.log) / RECORD_NAME, args.append)  # before loading anything
     scenario = load_scenario(args.config)
     endpoints = endpoints_for(scenario, args.fgw, args.fap)  # bad URLs fail before anything else
     signing_key_for(scenario)
@@ -33,10 +26,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from fgw_service.service.metrics import IfaceMetrics
 
         IfaceMetrics(scenario)  # a missing iface_links block: one line, exit 2
-    policy_path = args.policy or shipped_policy(scenario.name)
-    policy = load_policy(policy_path)
+    if args.controller == "relock":
+        if args.policy is not None:
+            raise ValueError("--policy: not used with --controller relock (it needs no policy)")
+        from fgw_service.policy.relock import RelockController
+
+        policy = RelockController(scenario)  # measures its prior: a few seconds per link
+        flying = "controller relock (closed loop, no policy)"
+    else:
+        policy_path = args.policy or shipped_policy(scenario.name)
+        policy = load_policy(policy_path, scenario)
+        flying = f"policy {policy_path}"
     print(
-        f"fgw-service run: scenario {scenario.name}, policy {policy_path}, "
+        f"fgw-service run: scenario {scenario.name}, {flying}, "
         f"vehicles {', '.join(endpoints)}; record in {Path(args.log) / 'flight.jsonl'}",
         flush=True,
     )
@@ -49,19 +51,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         duration_s=args.duration,
         verbose=args.verbose,
+        append=args.append,
     )
     print(
         f"fgw-service run: {result['reason']}; {result['decisions']} decisions, "
-        f"{result['refusals']} refused setpoints; record {result['record']}",
+        f"{result['refusals']} refused setpoints; record {result['record']} "
+        f"(run {result['run']})",
         flush=True,
     )
+    if result["gave_up"]:
+        return 3
     return 1 if result["decisions"] == 0 and result["reason"].startswith("no heartbeat") else 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from fgw_service.service.report import draw_figures, load_flight, summarize, write_json
+    from fgw_service.service.report import (
+        describe_runs,
+        draw_figures,
+        load_flight,
+        skipped_warning,
+        summarize,
+        write_json,
+    )
 
-    flight = load_flight(args.log)
+    flight = load_flight(args.log, run=args.run)
+    warning = skipped_warning(args.log, flight)
+    if warning is not None:
+        print(f"fgw-service report: {warning}", file=sys.stderr)
+    print(f"read {describe_runs(flight)}")
     summary = summarize(flight)
     paths = draw_figures(flight, args.out)
     write_json(Path(args.out) / "summary.json", summary)
@@ -89,7 +106,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         say=lambda m: print(m, flush=True),
     )
     print(format_summary(summary), flush=True)
-    return 0
+    # interrupted as train is: 128 + the signal's number (130 for Ctrl-C)
+    return {"SIGINT": 130, "SIGTERM": 143}.get(summary.get("interrupted") or "", 0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -104,6 +122,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("config", help="scenario YAML file (its 'service' block: docs/service.md)")
     p.add_argument("--policy", metavar="MODEL", help="a model.zip (default: the shipped one)")
+    p.add_argument(
+        "--controller",
+        choices=("policy", "relock"),
+        default="policy",
+        help="what decides the moves: the trained policy, or relock, the closed-loop rate-lock "
+        "controller (no policy file; docs/policy.md)",
+    )
     p.add_argument(
         "--fgw",
         metavar="URL",
@@ -123,6 +148,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--log", metavar="DIR", default="fgw-log", help="record directory")
     p.add_argument(
+        "--append",
+        action="store_true",
+        help="add this run to an existing LOG/flight.jsonl under its own run id (default: "
+        "refuse a record that already holds a run)",
+    )
+    p.add_argument(
         "--duration",
         type=_positive_float,
         metavar="S",
@@ -140,6 +171,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("log", metavar="LOG", help="flight.jsonl or its directory")
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    p.add_argument(
+        "--run",
+        metavar="ID",
+        help="which run of a record holding several (its id, or N for the N-th; default: the "
+        "last)",
+    )
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser(
@@ -178,8 +215,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no live view")
     p.set_defaults(func=_cmd_demo)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    from fgw_service.cli import main
-
-    sys.exit(main())

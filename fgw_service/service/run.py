@@ -9,7 +9,7 @@ import logging
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -18,7 +18,7 @@ from fgw_service.flight.frames import GeoFrame
 from fgw_service.service.daemon import Service
 from fgw_service.service.live import LiveView
 from fgw_service.service.mavlink import VehicleLink, parse_endpoint, signing_key_from_text
-from fgw_service.service.record import FlightRecord
+from fgw_service.service.record import FlightRecord, check_record_free
 from fgw_service.topology import Topology
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "build_service",
     "run_service",
     "setup_logging",
+    "log_events_once",
     "RunResult",
 ]
 
@@ -102,6 +103,37 @@ def setup_logging(log_dir: Path, verbose: bool = False) -> None:
     root.setLevel(logging.DEBUG if verbose else logging.INFO)
 
 
+class _ShownLive(logging.Filter):
+    """Drops the daemon's event records that the live view prints already (the daemon marks
+    them ``fgw_event``), so that the console shows each event once; the log file keeps all."""
+
+    def __init__(self, view: LiveView) -> None:
+        super().__init__()
+        self.view = view
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        event = getattr(record, "fgw_event", None)
+        return event is None or not self.view.shows(event)
+
+
+def log_events_once(view: LiveView) -> Callable[[], None]:
+    """Keep the console's log handlers (``setup_logging``'s stderr one) from repeating what
+    ``view`` shows; returns the function that undoes it."""
+    shown = _ShownLive(view)
+    handlers = [
+        h for h in logging.getLogger("fgw_service").handlers
+        if getattr(h, "_fgw_service", False) and not isinstance(h, logging.FileHandler)
+    ]
+    for h in handlers:
+        h.addFilter(shown)
+
+    def undo() -> None:
+        for h in handlers:
+            h.removeFilter(shown)
+
+    return undo
+
+
 def build_service(
     scenario: Scenario,
     policy: Any,
@@ -110,8 +142,10 @@ def build_service(
     metrics: str | None = None,
     quiet: bool = False,
     stream: TextIO | None = None,
+    append: bool = False,
 ) -> Service:
-    """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``) and live view."""
+    """A :class:`Service` with its links, record (``LOG_DIR/flight.jsonl``, refused when it
+    already holds a run unless ``append``) and live view."""
     key = signing_key_for(scenario)
     geo = GeoFrame.from_home(scenario.venue.home)
     names = [n.name for n in Topology.from_scenario(scenario).uavs]
@@ -120,7 +154,7 @@ def build_service(
             f"endpoints: need {len(names)} (the FGW, then each FAP), got {len(endpoints)}"
         )
     links = [VehicleLink(n, u, geo, signing_key=key) for n, u in zip(names, endpoints, strict=True)]
-    record = FlightRecord(Path(log_dir) / RECORD_NAME)
+    record = FlightRecord(Path(log_dir) / RECORD_NAME, append=append)
     view = LiveView(stream=stream, quiet=quiet)
     try:
         return Service(scenario, policy, links, record, metrics=metrics, view=view)
@@ -140,7 +174,9 @@ def _one_torch_thread() -> None:
 
 
 class RunResult(dict):
-    """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, inference times."""
+    """What a run did: ``reason``, ``decisions``, ``refusals``, ``record``, ``run`` (its id in
+    the record), ``interrupted`` (the signal that stopped it, ``SIGINT`` or ``SIGTERM``, else
+    None), inference times."""
 
 
 def run_service(
@@ -154,17 +190,28 @@ def run_service(
     stream: TextIO | None = None,
     verbose: bool = False,
     handle_signals: bool = True,
+    append: bool = False,
 ) -> RunResult:
-    """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`."""
+    """Run the daemon until stopped (or ``duration_s`` flown); returns a :class:`RunResult`.
+
+    ``LOG_DIR/flight.jsonl`` must not hold a run yet unless ``append`` (then this run is added
+    under its own id): a :class:`~fgw_service.service.record.RecordExistsError` otherwise,
+    before anything is written."""
     log_dir = Path(log_dir)
+    check_record_free(log_dir / RECORD_NAME, append)
     setup_logging(log_dir, verbose)
     _one_torch_thread()
-    service = build_service(scenario, policy, endpoints, log_dir, metrics, quiet, stream)
+    service = build_service(
+        scenario, policy, endpoints, log_dir, metrics, quiet, stream, append=append
+    )
     record = service.record
+    undo_filter = log_events_once(service.view) if service.view is not None else None
     previous: dict[int, Any] = {}
+    signalled: list[str] = []
     if handle_signals:
 
         def _stop(signum: int, _frame: Any) -> None:
+            signalled.append(signal.Signals(signum).name)
             service.request_stop(f"signal {signal.Signals(signum).name}")
 
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -173,6 +220,8 @@ def run_service(
         reason = service.run(duration_s=duration_s)
     finally:
         record.close()
+        if undo_filter is not None:
+            undo_filter()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     ms = service.inference_ms
@@ -181,5 +230,9 @@ def run_service(
         decisions=service.decisions,
         refusals=service.refusals,
         record=str(log_dir / RECORD_NAME),
+        run=record.run_id,
+        interrupted=signalled[0] if signalled else ("SIGINT" if reason == "interrupted" else None),
+        gave_up=service.gave_up,
+        discontinuities=service.discontinuities,
         inference_ms_max=max(ms) if ms else None,
     )
