@@ -442,6 +442,61 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_sweep)
 
 
+# --- tune ---------------------------------------------------------------------------------
+def _cmd_tune(args: argparse.Namespace) -> int:
+    import shlex
+
+    from fgw_service.policy.tune import tune_recipe
+
+    scenario = load_scenario(args.config)
+    if not args.quiet:
+        print(f"{PROG} tune: {args.trials} trials on Ray (ASHA over {args.rungs} rungs)",
+              file=sys.stderr)
+    report = tune_recipe(
+        scenario,
+        args.out,
+        trials=args.trials,
+        timesteps=args.timesteps,
+        rungs=args.rungs,
+        seed=args.seed,
+        address=None if args.ray in (None, True) else str(args.ray),
+        command=shlex.join([PROG, *args.argv]),
+    )
+    for r in report["trials"]:
+        got = "-" if r["final"] is None else f"{r['final']:.2f} Mbit/s"
+        stop = " (stopped by ASHA)" if r["stopped_early"] else ""
+        mark = "  <- best" if r["trial"] == report["best_trial"] else ""
+        print(f"trial {r['trial']}: {got} after {len(r['rungs'])} rungs{stop}{mark}")
+    out = Path(args.out)
+    print(f"wrote {out / 'best.yaml'} (train from it: {PROG} train {out / 'best.yaml'} --out DIR)"
+          f", {out / 'tune.json'} and {out / 'tune.md'}")
+    return 0
+
+
+def _add_tune(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "tune",
+        help="search the DQN recipe with Ray Tune and ASHA; write the best as a config",
+        description="Draw N DQN recipes from the documented search space "
+        "(fgw_service/policy/tune.py), train each in rungs, validate after each, let ASHA stop "
+        "the laggards, and write DIR/best.yaml (a config to train from), tune.json and tune.md. "
+        "Needs pip install 'fgw-service[ray]'.",
+    )
+    p.add_argument("config", help="scenario YAML file")
+    p.add_argument("--trials", type=positive_int, required=True, help="recipes to try")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--timesteps", type=positive_int,
+                   help="steps per trial that runs every rung (config's training.timesteps)")
+    p.add_argument("--rungs", type=positive_int, default=4,
+                   help="validations per trial, where ASHA may stop it")
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="the search's draw and every trial's training seed")
+    p.add_argument("--ray", nargs="?", const=True, metavar="ADDRESS",
+                   help="the Ray cluster at ADDRESS (default: a local Ray started for the run)")
+    p.add_argument("--quiet", action="store_true", help="no messages")
+    p.set_defaults(func=_cmd_tune)
+
+
 # --- replay --------------------------------------------------------------------------------
 def _cmd_replay(args: argparse.Namespace) -> int:
     from fgw_service.policy.replay import Ns3NotInstalled, replay, report_markdown
@@ -578,6 +633,7 @@ def _registrars() -> list[Callable[[argparse._SubParsersAction], None]]:
         _add_evaluate,
         _add_replay,
         _add_sweep,
+        _add_tune,
         _add_scenarios,
         add_service,
     ]
