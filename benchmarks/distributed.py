@@ -10,7 +10,7 @@ identical to the inline ones (they must be). The target is a speed-up >= 1.8 on 
 machine: on a machine others are loading, the figure is what the cores left over allowed, and
 ``loadavg`` (printed) says how busy it was. Last line: one JSON object.
 
-Usage: python benchmarks/distributed.py [--scenarios 4] [--length-s 40] [--backends LIST]
+Usage: python benchmarks/distributed.py [--scenarios 6] [--length-s 60] [--backends LIST]
 """
 
 from __future__ import annotations
@@ -48,9 +48,9 @@ def _cpu_s() -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", type=int, default=4, help="scenarios in the suite")
+    parser.add_argument("--scenarios", type=int, default=6, help="scenarios in the suite")
     parser.add_argument("--draw-seed", type=int, default=17, help="the suite's draw")
-    parser.add_argument("--length-s", type=float, default=40.0, help="episode length (s)")
+    parser.add_argument("--length-s", type=float, default=60.0, help="episode length (s)")
     parser.add_argument("--backends", default="inline,process,ray",
                         help="among inline, process, ray (ray skipped when not installed)")
     args = parser.parse_args()
