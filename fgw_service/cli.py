@@ -449,6 +449,12 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from fgw_service.policy.tune import tune_recipe
 
     scenario = load_scenario(args.config)
+    try:
+        import ray.tune  # noqa: F401
+    except ImportError:
+        raise UsageError(
+            "tune needs Ray Tune: pip install 'fgw-service[ray]' (docs/distributed.md)"
+        ) from None
     if not args.quiet:
         print(f"{PROG} tune: {args.trials} trials on Ray (ASHA over {args.rungs} rungs)",
               file=sys.stderr)

@@ -55,3 +55,18 @@ def test_tune_refuses_bad_flags_in_one_line(tmp_path, capsys) -> None:
     with pytest.raises(SystemExit) as info:
         main(["tune", cfg, "--trials", "0", "--out", str(tmp_path)])
     assert info.value.code == 2 and "--trials" in capsys.readouterr().err
+
+
+def test_without_ray_tune_and_ray_flags_say_how_to_install_it(tmp_path, monkeypatch, capsys):
+    import sys
+
+    for name in ("ray", "ray.tune", "ray.tune.schedulers", "ray.tune.search"):
+        monkeypatch.setitem(sys.modules, name, None)  # import ray -> ImportError, as uninstalled
+    cfg = str(CONFIGS / "asymmetric.yaml")
+    out = str(tmp_path / "o")
+    assert main(["tune", cfg, "--trials", "2", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install 'fgw-service[ray]'" in err
+    assert main(["train", cfg, "--seeds", "0-1", "--ray", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--ray:" in err and "fgw-service[ray]" in err
