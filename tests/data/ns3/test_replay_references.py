@@ -47,6 +47,13 @@ KNOWN_GAPS: dict[tuple[str, str, str], str] = {
         "runs against 5 of 15 in ns-3 (Fisher p 0.51, agreeing), the rest is the level of the "
         "unlocked runs; the evaluated (closed-loop) runs said 98.1 %, 0 of 3 locked"
     ),
+    ("two_faps", "policy", "mean"): (
+        "on the policy's flights (seeds 0-1, one path) the model replayed reaches 80.6 % of its "
+        "fresh oracle, ns-3 60.9 % (+19.7 points): in ns-3 one run of five stalls the FAP2 flow "
+        "at 0 Mbit/s for its last 20 s (the BlockAckReq stall the model does not have, "
+        "docs/ns3-reference.md) and the other four hold the Backhaul link at HT MCS 2 (8.55 "
+        "Mbit/s per FAP), which the model does in 24 of 40 runs (Fisher p 0.64)"
+    ),
 }
 
 
