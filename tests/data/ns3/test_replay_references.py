@@ -43,9 +43,10 @@ POINTS = 3.0
 KNOWN_GAPS: dict[tuple[str, str, str], str] = {
     ("asymmetric", "policy", "mean"): (
         "on the policy's flights (seeds 0-2) the model replayed reaches 90.3 % of its fresh "
-        "oracle, ns-3 85.9 % (+4.4 points): the FAP link ends one MCS low in 14 of 60 model "
-        "runs against 5 of 15 in ns-3 (Fisher p 0.51, agreeing), the rest is the level of the "
-        "unlocked runs; the evaluated (closed-loop) runs said 98.1 %, 0 of 3 locked"
+        "oracle, ns-3 85.9 % (+4.4 points): the gap is the FAP link's lock share, 14 of 60 "
+        "model runs (23 %) against 5 of 15 ns-3 runs (33 %) ending at HT MCS 1, a difference "
+        "Fisher's test cannot tell from chance at 15 ns-3 runs (p 0.51); the evaluated "
+        "(closed-loop) runs said 98.1 %, 0 of 3 locked"
     ),
     ("two_faps", "policy", "mean"): (
         "on the policy's flights (seeds 0-1, one path) the model replayed reaches 80.6 % of its "
