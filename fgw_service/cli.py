@@ -24,6 +24,7 @@ from fgw_service.cliargs import (
     non_negative_int,
     out_dir,
     positive_int,
+    remove_made,
 )
 from fgw_service.config import ConfigError, Scenario, load_scenario
 
@@ -522,14 +523,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if func is None:
         parser.print_help()
         return EXIT_USAGE
+    made: list[Path] = []
     try:
         # every output directory is made, or refused in one line, before any work: --out, or
         # what a subcommand names in its ``output_dirs`` default (run's --log)
         for dest, flag in getattr(args, "output_dirs", {"out": "--out"}).items():
             if isinstance(getattr(args, dest, None), str):
-                out_dir(getattr(args, dest), flag)
+                out_dir(getattr(args, dest), flag, made)
         return int(func(args) or 0)
     except (ConfigError, UsageError, ValueError, TypeError) as exc:
+        remove_made(made)  # refused: no empty directory left behind
         if os.environ.get("FGW_DEBUG"):
             raise
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__

@@ -23,6 +23,7 @@ __all__ = [
     "int_at_least",
     "non_negative_int",
     "out_dir",
+    "remove_made",
     "positive_float",
     "positive_int",
 ]
@@ -95,10 +96,13 @@ def positive_float(text: str) -> float:
     return value
 
 
-def out_dir(path: str | Path, flag: str = "--out") -> Path:
+def out_dir(path: str | Path, flag: str = "--out", made: list[Path] | None = None) -> Path:
     """Make the output directory ``path`` (and its parents) now, before any work, and check
-    that files can be written there; :class:`UsageError` naming ``flag`` and the path if not."""
+    that files can be written there; :class:`UsageError` naming ``flag`` and the path if not.
+    The directories this call creates are appended to ``made``, deepest last (so that a
+    command that then refuses its input can take them back: :func:`remove_made`)."""
     path = Path(path)
+    missing = [p for p in (path, *path.parents) if not p.exists()]
     try:
         path.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
@@ -110,6 +114,18 @@ def out_dir(path: str | Path, flag: str = "--out") -> Path:
     except OSError as exc:
         why = exc.strerror or type(exc).__name__
         raise UsageError(f"{flag} {path}: cannot create the directory ({why})") from None
+    if made is not None:
+        made.extend(reversed(missing))
     if not os.access(path, os.W_OK | os.X_OK):
         raise UsageError(f"{flag} {path}: the directory is not writable")
     return path
+
+
+def remove_made(made: list[Path]) -> None:
+    """Remove the directories :func:`out_dir` made, deepest first, as long as they are empty
+    (a command that refused its input leaves nothing behind; one that wrote keeps it all)."""
+    for path in reversed(made):
+        try:
+            path.rmdir()
+        except OSError:
+            return

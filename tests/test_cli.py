@@ -126,3 +126,14 @@ def test_an_out_that_cannot_be_created_is_one_line(command, where, tmp_path, cap
     assert err.startswith(f"fgw-service {command}: error: {flag} {out}: cannot create"), err
     if where == "under a file":
         assert f"{afile} is a file" in err
+
+
+def test_a_refused_command_leaves_no_output_directory_behind(write_yaml, tmp_path) -> None:
+    bad = write_yaml("name: x\nnodes: 3\nlinks: []\n")
+    fresh = tmp_path / "runs" / "new"
+    assert main(["sweep", str(bad), "--out", str(fresh)]) == 2
+    assert not (tmp_path / "runs").exists()  # made for the command, taken back when it refused
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    assert main(["sweep", str(bad), "--out", str(kept / "sub")]) == 2
+    assert kept.is_dir() and not (kept / "sub").exists()  # only what it made itself
