@@ -157,3 +157,25 @@ def test_ray_without_ray_installed_names_the_flag(tmp_path, capsys):
     assert main(["train", cfg, "--seeds", "0-1", "--ray", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--ray:" in err and "fgw-service[ray]" in err, err
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_resume_adds_seeds_and_keeps_the_ones_already_trained(tmp_path, capsys) -> None:
+    cfg = _tiny_config(tmp_path)
+    out = tmp_path / "run"
+    base = ["train", cfg, "--timesteps", "300", "--quiet", "--out", str(out)]
+    assert main([*base, "--seeds", "0"]) == 0
+    first = json.loads((out / "seeds.json").read_text())["seeds"][0]
+    weights = _weights(out / "seeds" / "0" / "model.zip")
+    assert main([*base, "--seeds", "0-1"]) == 2  # seed 0 is there: --resume or a new DIR
+    assert "already holds" in capsys.readouterr().err
+    assert main([*base, "--seeds", "0-1", "--resume"]) == 0
+    table = json.loads((out / "seeds.json").read_text())
+    assert [r["seed"] for r in table["seeds"]] == [0, 1]
+    again = table["seeds"][0]
+    assert {k: v for k, v in again.items() if k != "wall_s"} == {
+        k: v for k, v in first.items() if k != "wall_s"
+    }
+    assert _same_weights(weights, _weights(out / "seeds" / "0" / "model.zip"))
+    assert "--resume" in (out / "command.txt").read_text()
