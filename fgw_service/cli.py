@@ -468,6 +468,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         seed=args.seed,
         address=None if args.ray in (None, True) else str(args.ray),
         command=shlex.join([PROG, *args.argv]),
+        progress=None if args.quiet else (lambda m: print(f"{PROG} tune: {m}", file=sys.stderr)),
     )
     for r in report["trials"]:
         got = "-" if r["final"] is None else f"{r['final']:.2f} Mbit/s"

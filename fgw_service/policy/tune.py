@@ -37,6 +37,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -120,6 +121,26 @@ def _trial_index(name: str) -> int:
     return int(name.rsplit("_", 1)[-1])
 
 
+def _progress(say: Callable[[str], None], rungs: int, count: int):
+    """A Ray Tune callback that tells ``say`` each rung's validation and each trial's end."""
+    from ray.tune import Callback
+
+    class Progress(Callback):
+        def __init__(self) -> None:
+            self.ended = 0
+
+        # Ray Tune passes these by keyword: the names are its own
+        def on_trial_result(self, iteration, trials, trial, result, **info) -> None:
+            say(f"trial {_trial_index(trial.trial_id)}: rung {result['training_iteration']}/"
+                f"{rungs}, validation {result[METRIC]:.2f} Mbit/s")
+
+        def on_trial_complete(self, iteration, trials, trial, **info) -> None:
+            self.ended += 1
+            say(f"trial {_trial_index(trial.trial_id)} ended ({self.ended}/{count} trials)")
+
+    return Progress()
+
+
 def tune_recipe(
     scenario: Scenario,
     out_dir: str | Path,
@@ -129,8 +150,10 @@ def tune_recipe(
     seed: int = 0,
     address: str | None = None,
     command: str = "fgw-service tune",
+    progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Search the DQN recipe (module docstring); write best.yaml, tune.json and tune.md."""
+    """Search the DQN recipe (module docstring); write best.yaml, tune.json and tune.md.
+    ``progress`` hears each trial's validation at each rung and each trial's end."""
     try:
         import ray
         from ray import tune
@@ -178,7 +201,10 @@ def tune_recipe(
                                         max_t=rungs, grace_period=1, reduction_factor=2),
                 search_alg=BasicVariantGenerator(random_state=seed),
             ),
-            run_config=tune.RunConfig(storage_path=str(out / "ray"), name="tune", verbose=0),
+            run_config=tune.RunConfig(
+                storage_path=str(out / "ray"), name="tune", verbose=0,
+                callbacks=[] if progress is None else [_progress(progress, rungs, trials)],
+            ),
         )
         grid = tuner.fit()
     finally:

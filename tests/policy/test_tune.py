@@ -28,8 +28,11 @@ def test_tune_writes_the_best_finished_recipe_as_a_config(tmp_path, capsys) -> N
     cfg.write_text(yaml.safe_dump(data), encoding="utf-8")
     out = tmp_path / "tune"
     args = ["tune", str(cfg), "--trials", "3", "--timesteps", "200", "--rungs", "2"]
-    assert main([*args, "--out", str(out), "--quiet"]) == 0
-    printed = capsys.readouterr().out
+    assert main([*args, "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    printed = captured.out
+    assert "trial 0: rung 1/2, validation" in captured.err  # progress as the trials report
+    assert "(3/3 trials)" in captured.err
     report = json.loads((out / "tune.json").read_text())
     trials = report["trials"]
     assert [t["trial"] for t in trials] == [0, 1, 2] and "<- best" in printed
