@@ -156,6 +156,16 @@ def test_seed_training_and_a_suite_on_two_nodes_match_the_process_pool(cluster, 
     ]
 
 
+@pytest.mark.timeout(300)
+def test_a_sweep_on_the_cluster_matches_the_inline_one(cluster, tmp_path):
+    from fgw_service.config import load_scenario
+    from fgw_service.policy.sweep import run_sweep
+
+    s = load_scenario(REPO / "configs" / "sweep.yaml")
+    on_ray = run_sweep(s, tmp_path / "ray", seed=5, backend=RayBackend(address=cluster))
+    assert on_ray["rows"] == run_sweep(s, tmp_path / "inline", seed=5)["rows"]
+
+
 @pytest.mark.timeout(600)
 def test_a_killed_worker_on_the_cluster_costs_a_retry_or_is_named(cluster, tmp_path):
     jobs = [Job(f"j{k}", square_with_seed, (k,), {"seed": k}) for k in range(4)]
