@@ -92,6 +92,15 @@ class LinkParams:
             sampling), but ns-3 3.44's HtFrameExchangeManager builds the A-MPDU regardless
             (MpduAggregator never reads that flag; ForwardPsduDown sets it back on), so ns-3
             samples with full A-MPDUs: True (default) reproduces ns-3, False Minstrel's intent.
+        bar_retry_limit: failed BlockAckReqs after which a BlockAckReq is given up; 0 (default)
+            never, as ns-3 3.44: a BlockAckReq is a control frame, whose retry count is never
+            incremented (WifiRemoteStationManager::DoIncrementRetryCountOnTxFailure); it is
+            repeated while an MPDU in flight is unexpired (BlockAckManager::
+            NeedBarRetransmission) and sent again before any data while data are queued
+            (AddToSendBarIfDataQueuedList). It goes at the BlockAck's rate for the rate
+            manager's data rate (HtFrameExchangeManager::SendMpduFromBaManager), so a link whose
+            Minstrel-HT rate froze high can stay dead until that control rate gets through
+            (docs/radio.md, "Links that die"). The model before issue 18 gave up after 7.
     """
 
     tx_power_dbm: float = S.TX_POWER.default  # type: ignore[assignment]
@@ -117,6 +126,7 @@ class LinkParams:
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
     minstrel_aggregate_samples: bool = True
+    bar_retry_limit: int = 0
 
     def __post_init__(self) -> None:
         for setting in _CHECKED:
@@ -141,6 +151,7 @@ class LinkParams:
             ("cw_max", 1, 32767),
             ("minstrel_ewma_level", 0, 100),
             ("minstrel_sample_columns", 1, 64),
+            ("bar_retry_limit", 0, 1000),
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
@@ -419,6 +430,7 @@ class Link:
         c["manager"] = self._manager_kind
         c["constant_rate"] = int(np.flatnonzero(self._mcs_of_rate == self.constant_mcs)[0])
         c["sample_aggregation"] = p.minstrel_aggregate_samples
+        c["bar_retry_limit"] = p.bar_retry_limit
         self._mac = _core.mac_state(
             mac_cfg, int(self._rng.integers(0, p.cw_min, endpoint=True))
         )

@@ -61,6 +61,14 @@ def _curve(name: str, what: str, *args: str) -> Job:
     return Job(name, ("--mode=curve", *args), what)
 
 
+def _paper_sweep(name: str, runs: int, what: str) -> Job:
+    """The paper's preliminary sweep (configs/sweep.yaml) at its settings, ``runs`` runs."""
+    return Job(name, ("--mode=sweep", "--minRssiDbm=none", "--errorModel=yans",
+                      "--backhaul=0,0", "--fap1=1000,1000", "--sweepStart=25,25",
+                      "--sweepStep=25,25", "--sweepSteps=39", "--dwellS=1", f"--runs={runs}"),
+               what)
+
+
 # Transmit power / propagation-frequency / preamble-threshold grid. 2.412e9 is channel 1's centre
 # frequency (what a user who "uses channel 1" expects Friis to use); 5.15e9 is the default of
 # FriisPropagationLossModel::Frequency in ns-3 3.44.
@@ -161,12 +169,26 @@ JOBS: tuple[Job, ...] = (
          "--warmupS=2", "--seconds=10"),
         "paper settings: asymmetric chain, Backhaul (0,0) 16.0206 dBm, FGW 20.77 dBm, FAP "
         "(1000,1000); (519.6,180.4) is 550 m / 950 m"),
-    Job("sweep_yans_16dbm_5150_nopd",
-        ("--mode=sweep", "--minRssiDbm=none", "--errorModel=yans", "--backhaul=0,0",
-         "--fap1=1000,1000", "--sweepStart=25,25", "--sweepStep=25,25", "--sweepSteps=39",
-         "--dwellS=1", "--runs=5"),
-        "paper settings: the preliminary sweep, FGW (25,25) -> (975,975) 25 m per second, "
-        "Backhaul->FGW and FGW->FAP links, 5 runs"),
+    _paper_sweep("sweep_yans_16dbm_5150_nopd", 5,
+                 "paper settings: the preliminary sweep, FGW (25,25) -> (975,975) 25 m per "
+                 "second, Backhaul->FGW and FGW->FAP links, 5 runs"),
+    # Issue 18: links that die at marginal SNR and stay dead. Paper settings, one static distance
+    # per file from 950 m to 1400 m every 50 m, 20 runs of 30 s (the level of a run is its last
+    # 10 s; a run is dead when those carried nothing), and the approach 1379 m -> 500 m at
+    # 10 m/s after 10 s at 1379 m, 20 runs.
+    *(Job(f"static_yans_16dbm_5150_nopd_{d}m_20runs",
+          ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", f"--fromM={d}",
+           f"--toM={d}", "--atS=20", "--seconds=30", "--binS=1", "--runs=20"),
+          f"paper settings: a static link at {d} m, 20 runs of 30 s (no step; level = the "
+          "last 10 s)") for d in range(950, 1401, 50)),
+    Job("path_1379_500_yans_nopd",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans",
+         "--path=0:1379,10:1379,97.9:500", "--seconds=120", "--binS=1", "--runs=20"),
+        "paper settings: 1379 m for 10 s, then flown to 500 m at 10 m/s (does a dead link "
+        "come back?), 20 runs"),
+    _paper_sweep("sweep_yans_16dbm_5150_nopd_20runs", 20,
+                 "paper settings: the preliminary sweep as sweep_yans_16dbm_5150_nopd, 20 runs "
+                 "(does the FAP link die at its 1379 m start?)"),
     Job("step_improve_20dbm_2412", ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
                                     "--fromM=900", "--toM=300", "--atS=10", "--seconds=25",
                                     "--binS=0.1", "--runs=5"),
