@@ -92,15 +92,17 @@ class LinkParams:
             sampling), but ns-3 3.44's HtFrameExchangeManager builds the A-MPDU regardless
             (MpduAggregator never reads that flag; ForwardPsduDown sets it back on), so ns-3
             samples with full A-MPDUs: True (default) reproduces ns-3, False Minstrel's intent.
-        bar_retry_limit: failed BlockAckReqs after which a BlockAckReq is given up; 0 (default)
-            never, as ns-3 3.44: a BlockAckReq is a control frame, whose retry count is never
-            incremented (WifiRemoteStationManager::DoIncrementRetryCountOnTxFailure); it is
+        bar_retry_limit: failed BlockAckReqs after which a BlockAckReq is given up (default 7,
+            the model's behaviour the agreement tests and golden flights were made with); 0:
+            never, as ns-3 3.44 (issue 18): a BlockAckReq is a control frame, whose retry
+            count is never incremented (WifiRemoteStationManager::
+            DoIncrementRetryCountOnTxFailure); it is
             repeated while an MPDU in flight is unexpired (BlockAckManager::
             NeedBarRetransmission) and sent again before any data while data are queued
             (AddToSendBarIfDataQueuedList). It goes at the BlockAck's rate for the rate
             manager's data rate (HtFrameExchangeManager::SendMpduFromBaManager), so a link whose
             Minstrel-HT rate froze high can stay dead until that control rate gets through
-            (docs/radio.md, "Links that die"). The model before issue 18 gave up after 7.
+            (docs/radio.md, "Links that die", which says what keeps 0 from being the default).
     """
 
     tx_power_dbm: float = S.TX_POWER.default  # type: ignore[assignment]
@@ -126,7 +128,7 @@ class LinkParams:
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
     minstrel_aggregate_samples: bool = True
-    bar_retry_limit: int = 0
+    bar_retry_limit: int = 7
 
     def __post_init__(self) -> None:
         for setting in _CHECKED:

@@ -1,7 +1,8 @@
 """Links that die at marginal SNR and stay dead, as in ns-3 3.44 (issue 18; docs/radio.md,
 "Links that die").
 
-ns-3 never gives up a BlockAckReq, and sends it at the BlockAck rate of Minstrel-HT's current
+ns-3 never gives up a BlockAckReq (the model does the same with ``bar_retry_limit=0``, which
+every test here sets), and sends it at the BlockAck rate of Minstrel-HT's current
 data rate; a rate that froze high (no report ever picks another while only BlockAckReqs fail)
 puts it at 24 Mbit/s, which cannot get through at 1,000-1,400 m of the paper's settings. The
 references (``tests/data/ns3/static_yans_16dbm_5150_nopd_*m_20runs.csv``, ``path_1379_500_*``,
@@ -21,6 +22,7 @@ import pytest
 
 from fgw_service.radio import Link
 from fgw_service.radio.calibration import (
+    Reference,
     StaticAgreement,
     compare_static,
     read_reference,
@@ -62,10 +64,15 @@ DEAD_SHARE_GAPS = {
 }
 
 
+def _ns3_bar(ref: Reference) -> Reference:
+    """The reference with the model's BlockAckReq never given up, as ns-3's."""
+    return replace(ref, params=ref.params.replace(bar_retry_limit=0))
+
+
 @cache
 def _static(path: Path) -> StaticAgreement:
     """ns-3's runs and the model's (MODEL_RUNS seeds) at one static reference."""
-    return compare_static(read_reference(path), runs=MODEL_RUNS)
+    return compare_static(_ns3_bar(read_reference(path)), runs=MODEL_RUNS)
 
 
 def _distance(path: Path) -> int:
@@ -142,7 +149,7 @@ def _revival(levels: np.ndarray, t_s: np.ndarray, hold_s: float) -> float | None
 def _approach_runs() -> tuple[list[float | None], list[float | None]]:
     """Per run, ns-3's (20) and the model's (MODEL_RUNS seeds): ``None`` for a run alive at
     the end of the hold at 1379 m, else the time it first carries again."""
-    ref = read_reference(APPROACH)
+    ref = _ns3_bar(read_reference(APPROACH))
     points, hold_s, seconds = _approach()
     t_bins = np.array([r["t_start_s"] for r in ref.rows])
     runs = [k for k in ref.rows[0] if k.startswith("mbps_run")]
@@ -191,7 +198,7 @@ def test_preliminary_sweep_within_2_mbps_rms_on_both_links():
     path = DATA / "sweep_yans_16dbm_5150_nopd_20runs.csv"
     if not path.exists():
         path = DATA / "sweep_yans_16dbm_5150_nopd.csv"
-    ref = read_reference(path)
+    ref = _ns3_bar(read_reference(path))
     assert ref.kind == "sweep" and ref.error_model == "yans" and ref.params.min_rssi_dbm is None
     rows = ref.rows
     for link_name in ("backhaul", "fap"):

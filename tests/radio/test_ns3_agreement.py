@@ -50,7 +50,10 @@ REFS = find_references(DATA)
 # docs/radio.md but not held to the target.
 CURVES = [r for r in REFS if r.kind == "curve" and r.rate_manager == "minstrel-ht"]
 STEPS = [r for r in REFS if r.kind == "step" and r.rate_manager == "minstrel-ht"]
-STATICS = [r for r in REFS if r.kind == "static" and r.rate_manager == "minstrel-ht"]
+# The issue-18 references (links that die, static_yans_16dbm_5150_nopd_*m_20runs) are judged in
+# test_dead_links.py, with the BlockAckReq never given up as in ns-3 (bar_retry_limit=0).
+STATICS = [r for r in REFS if r.kind == "static" and r.rate_manager == "minstrel-ht"
+           and not r.path.stem.startswith("static_yans_16dbm_5150_nopd_")]
 
 
 def test_reference_data_present():
