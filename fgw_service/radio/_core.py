@@ -125,11 +125,11 @@ MAC_CFG = np.dtype(
         ("max_delay_s", _F),  # WifiMacQueue MaxDelay; 0: none
         ("manager", _I),  # MGR_*
         ("constant_rate", _I),  # rate index of the constant manager
+        # failed BlockAckReqs after which the BlockAckReq is given up (0: never, as ns-3)
+        ("bar_retry_limit", _I),
         # Minstrel-HT's sample frames are A-MPDUs like any other (what ns-3 3.44 transmits)
         # instead of single MPDUs
         ("sample_aggregation", np.bool_),
-        # failed BlockAckReqs after which the BlockAckReq is given up (0: never, as ns-3)
-        ("bar_retry_limit", _I),
     ]
 )
 #: MAC state: EDCA, the BlockAckReq in progress, the queue and the clock.
@@ -739,7 +739,6 @@ def run_link(t_start, t_end, sample_dt, ch_t, tab_t, mac_t, mst_t, uniforms, cou
     manager = cfg.manager
     constant_rate = cfg.constant_rate
     sample_aggregation = cfg.sample_aggregation
-    bar_retry_limit = cfg.bar_retry_limit
     st = mst.station[0]
     n_u = uniforms.shape[0]
     tmp = np.empty(2 * BA_WINDOW, dtype=np.int64)
@@ -852,7 +851,7 @@ def run_link(t_start, t_end, sample_dt, ch_t, tab_t, mac_t, mst_t, uniforms, cou
                 ms.bar_retries += 1
                 if manager == MGR_MINSTREL:
                     _report_data_failed(mst)  # BlockAckTimeout of the BlockAckReq
-                if bar_retry_limit > 0 and ms.bar_retries >= bar_retry_limit:
+                if cfg.bar_retry_limit > 0 and ms.bar_retries >= cfg.bar_retry_limit:
                     ms.bar_pending = 0
                     ms.bar_retries = 0
                     ms.infl_head = 0
