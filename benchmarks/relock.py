@@ -9,8 +9,10 @@ Each scenario is ``fgw-service evaluate configs/NAME.yaml --episodes 12 --length
 share of the fresh oracle (and its worst seed), and for ``relock`` at steady state the gap
 split by how each run ended:
 
-* **locked**: the run's weakest balanced node ends below 90 % of the oracle (a link a rate
-  low that the dips did not free, or a dip still under way at the end);
+* **moving**: the run ends below 90 % of the oracle while the FGW still moves in the last 20 s
+  (a dip, or its way back: the controller was still trying);
+* **locked**: the run ends below 90 % of the oracle hovering (a link a rate low that the dips
+  did not free, after the controller backed off);
 * **placement**: runs at 90 % or more, short of 100 % by the cell (the settled curves' best cell
   for the flown positions is not exactly the oracle's) and by Minstrel-HT's sampling.
 
@@ -43,12 +45,20 @@ def evaluate(name: str, out: Path) -> dict:
     return json.loads((target / "metrics.json").read_text())
 
 
-def gap_split(shares: list[float]) -> tuple[float, float]:
-    """(locked, placement): the mean gap to the oracle carried by each kind of run."""
+def gap_split(shares: list[float], moving: list[bool]) -> tuple[float, float, float]:
+    """(moving, locked, placement): the mean gap to the oracle carried by each kind of run."""
     s = np.asarray(shares, float)
+    mv = np.asarray(moving, bool)
     gap = np.clip(1.0 - s, 0.0, None)
-    locked = float(np.sum(gap[s < LOCKED_BELOW]) / len(s))
-    return locked, float(np.sum(gap[s >= LOCKED_BELOW]) / len(s))
+    low = s < LOCKED_BELOW
+    n = len(s)
+    return (float(np.sum(gap[low & mv]) / n), float(np.sum(gap[low & ~mv]) / n),
+            float(np.sum(gap[~low]) / n))
+
+
+def moved_at_the_end(run: dict) -> bool:
+    """The FGW's setpoint moved during the run's last 20 decisions."""
+    return any(a != "SAME" for a in run["actions"][-20:])
 
 
 def main() -> int:
@@ -72,36 +82,43 @@ def main() -> int:
                 cells.append(f"{method} {v['fraction_of_oracle']:.1%} "
                              f"(worst {v['worst_fraction_of_oracle']:.1%})")
             print(f"  {h:>6} (t = {end:g} s): " + ", ".join(cells))
-        shares = [r["horizons"]["steady"]["fraction_of_oracle"] for r in m["runs"]["relock"]]
-        locked, placement = gap_split(shares)
-        splits[name] = (locked, placement, float(np.mean(shares)))
-        print(f"  relock's steady-state gap {1 - np.mean(shares):.1%}: locked runs {locked:.1%} "
-              f"({sum(s < LOCKED_BELOW for s in shares)} of {len(shares)}), "
-              f"placement {placement:.1%}")
+        runs = m["runs"]["relock"]
+        shares = [r["horizons"]["steady"]["fraction_of_oracle"] for r in runs]
+        moving = [moved_at_the_end(r) for r in runs]
+        split = gap_split(shares, moving)
+        splits[name] = (*split, float(np.mean(shares)))
+        low = [s < LOCKED_BELOW for s in shares]
+        print(f"  relock's steady-state gap {1 - np.mean(shares):.1%}: still moving at the end "
+              f"{split[0]:.1%} ({sum(a and b for a, b in zip(low, moving, strict=True))} runs), "
+              f"locked hovering {split[1]:.1%} "
+              f"({sum(a and not b for a, b in zip(low, moving, strict=True))} runs), "
+              f"placement {split[2]:.1%} of {len(shares)} runs")
     _figure(args.out / "relock_gap.png", splits)
     print(f"wrote {args.out / 'relock_gap.png'}")
     return 0
 
 
-def _figure(path: Path, splits: dict[str, tuple[float, float, float]]) -> None:
+def _figure(path: Path, splits: dict[str, tuple[float, float, float, float]]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     names = list(splits)
-    locked = np.array([splits[n][0] for n in names]) * 100
-    placement = np.array([splits[n][1] for n in names]) * 100
-    fig, ax = plt.subplots(figsize=(6, 3.6))
-    ax.bar(names, locked, color="#c0392b", label="runs ending locked (< 90 % of the oracle)")
-    ax.bar(names, placement, bottom=locked, color="#7f8c8d",
-           label="runs at >= 90 %: cell and sampling")
+    moving, locked, placement = (np.array([splits[n][k] for n in names]) * 100 for k in range(3))
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    ax.bar(names, moving, color="#e67e22",
+           label="< 90 % of the oracle, the FGW still dipping at the end")
+    ax.bar(names, locked, bottom=moving, color="#c0392b",
+           label="< 90 % of the oracle, hovering with a link locked")
+    ax.bar(names, placement, bottom=moving + locked, color="#7f8c8d",
+           label=">= 90 %: the cell and Minstrel-HT's sampling")
+    top = moving + locked + placement
     for i, n in enumerate(names):
-        ax.text(i, locked[i] + placement[i] + 0.3, f"{splits[n][2]:.1%} reached", ha="center",
-                fontsize=9)
+        ax.text(i, top[i] + 0.3, f"{splits[n][3]:.1%} reached", ha="center", fontsize=9)
     ax.set_ylabel("gap to the fresh oracle (points)")
     ax.set_title("relock, steady state, seeds 0-11: where the gap goes")
-    ax.set_ylim(0, max(10.0, float((locked + placement).max()) * 1.3))
+    ax.set_ylim(0, max(10.0, float(top.max()) * 1.35))
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
