@@ -248,12 +248,17 @@ def suite_table(suite: dict[str, Any]) -> str:
             cells = [f"**{label}**", "", ""]
             for m in methods:
                 got = agg.get(m)
-                cells.append("-" if got is None else f"{got[key]:.1%}")
+                cells.append("-" if got is None else f"{got[key]:.1%} ({got['scenarios']})")
             bb = agg.get("best_baseline")
-            cells.append("-" if bb is None else f"{bb[key]:.1%}")
+            cells.append("-" if bb is None else f"{bb[key]:.1%} ({bb['scenarios']})")
             cells.append("")
             lines.append("| " + " | ".join(cells) + " |")
         below = [f"{m} {agg[m]['below_best_baseline']}" for m in methods
                  if m in agg and agg[m]["below_best_baseline"] is not None]
-        lines += ["", "scenarios below the best paper baseline: " + ", ".join(below), ""]
+        lines += [
+            "",
+            "mean and worst over the scenarios each method applies to (their count in brackets); "
+            "scenarios below their best paper baseline: " + ", ".join(below),
+            "",
+        ]
     return "\n".join(lines) + "\n"
