@@ -547,6 +547,10 @@ class Service:
             self._next_decision_s = None
             self._due_since = None
             then += f"; decisions start afresh from ({here[2][0]:.1f}, {here[2][1]:.1f}) m"
+            if self.closed_loop and callable(getattr(self.policy, "reset", None)):
+                self.policy.reset()  # its judgements and dips were of the flight before
+                self._controller_seen = 0
+                then += ", the controller too"
         self._event(
             "discontinuity",
             f"{self.names[i]}: {then}",

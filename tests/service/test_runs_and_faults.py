@@ -313,3 +313,43 @@ def test_stream_requests_left_unacknowledged_are_repeated_a_few_times(tmp_path):
     _drive(svc, [fgw, fap], clock, 12.0)
     assert fgw.commands.count("streams") == 1 + 3
     assert fap.commands.count("streams") == 1
+
+
+class _Closed:
+    """A closed-loop controller stand-in: holds (action Same), notes each decision as an
+    event, and counts its resets."""
+
+    def __init__(self) -> None:
+        self.events: list[dict] = []
+        self.resets = 0
+
+    def decide(self, time_s, setpoint_m, positions_m, link_mbps) -> int:
+        assert set(positions_m) == {"backhaul", "fgw", "fap"} and len(link_mbps) == 2
+        self.events.append({"t_s": round(float(time_s), 3), "event": "decided"})
+        return 0
+
+    def reset(self) -> None:
+        self.resets += 1
+        self.events = []
+
+
+def test_a_closed_loop_controller_is_recorded_and_starts_afresh_after_a_discontinuity(tmp_path):
+    """``run --controller relock``'s seam: every decision the controller's, its events in the
+    record as ``controller`` lines; a discontinuity resets it, and its events go on."""
+    svc, fgw, fap, clock = _service(tmp_path)
+    ctrl = _Closed()
+    svc.policy, svc.closed_loop = ctrl, True
+    svc.record_start()
+    _drive(svc, [fgw, fap], clock, 8.0)
+    before = len(ctrl.events)
+    assert before >= 3 and ctrl.resets == 0
+    fgw.t_boot, fgw.pos = 2.0, np.array([800.0, 300.0, 40.0])  # a restarted autopilot
+    _drive(svc, [fgw, fap], clock, 6.0)
+    assert ctrl.resets == 1 and len(ctrl.events) >= 3
+    (disc,) = _events(tmp_path, "discontinuity")
+    assert "the controller too" in disc["detail"]
+    svc._shutdown("test over")
+    svc.record.close()
+    lines = [x for x in read_record(tmp_path) if x["type"] == "controller"]
+    decisions = [x for x in read_record(tmp_path) if x["type"] == "decision"]
+    assert len(lines) == before + len(ctrl.events) == len(decisions)
