@@ -41,19 +41,12 @@ POINTS = 3.0
 
 #: (scenario, method) -> why the model misses the target there (measured on these files)
 KNOWN_GAPS: dict[tuple[str, str, str], str] = {
-    ("asymmetric", "policy", "mean"): (
-        "on the policy's flights (seeds 0-2) the model replayed reaches 90.3 % of its fresh "
-        "oracle, ns-3 85.9 % (+4.4 points): the gap is the FAP link's lock share, 14 of 60 "
-        "model runs (23 %) against 5 of 15 ns-3 runs (33 %) ending at HT MCS 1, a difference "
-        "Fisher's test cannot tell from chance at 15 ns-3 runs (p 0.51); the evaluated "
-        "(closed-loop) runs said 98.1 %, 0 of 3 locked"
-    ),
     ("two_faps", "policy", "mean"): (
-        "on the policy's flights (seeds 0-1, one path) the model replayed reaches 80.6 % of its "
-        "fresh oracle, ns-3 60.9 % (+19.7 points): in ns-3 one run of five stalls the FAP2 flow "
+        "on the policy's flights (seeds 0-2, one path) the model replayed reaches 80.9 % of its "
+        "fresh oracle, ns-3 60.9 % (+20.0 points): in ns-3 one run of five stalls the FAP2 flow "
         "at 0 Mbit/s for its last 20 s (the BlockAckReq stall the model does not have, "
         "docs/ns3-reference.md) and the other four hold the Backhaul link at HT MCS 2 (8.55 "
-        "Mbit/s per FAP), which the model does in 24 of 40 runs (Fisher p 0.64)"
+        "Mbit/s per FAP), which the model does in 37 of 60 runs (Fisher p 0.64)"
     ),
 }
 
