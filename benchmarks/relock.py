@@ -67,7 +67,7 @@ def main() -> int:
     ap.add_argument("--reuse", action="store_true", help="re-read existing metrics.json files")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    splits = {}
+    splits, figures = {}, {}
     for name in SCENARIOS:
         path = args.out / name / "metrics.json"
         reuse = args.reuse and path.exists()
@@ -87,6 +87,12 @@ def main() -> int:
         moving = [moved_at_the_end(r) for r in runs]
         split = gap_split(shares, moving)
         splits[name] = (*split, float(np.mean(shares)))
+        figures[name] = {
+            method: {h: round(v["fraction_of_oracle"], 4) for h, v in s["horizons"].items()}
+            for method, s in m["summary"].items()
+        }
+        figures[name]["relock_gap"] = dict(
+            zip(("moving", "locked", "placement"), (round(v, 4) for v in split), strict=True))
         low = [s < LOCKED_BELOW for s in shares]
         print(f"  relock's steady-state gap {1 - np.mean(shares):.1%}: still moving at the end "
               f"{split[0]:.1%} ({sum(a and b for a, b in zip(low, moving, strict=True))} runs), "
@@ -95,6 +101,7 @@ def main() -> int:
               f"placement {split[2]:.1%} of {len(shares)} runs")
     _figure(args.out / "relock_gap.png", splits)
     print(f"wrote {args.out / 'relock_gap.png'}")
+    print(json.dumps({"benchmark": "relock", "scenarios": figures}))
     return 0
 
 

@@ -2,7 +2,7 @@
 through a faulty loopback network for an hour of simulated time, and the figures say how it held.
 
 Run as ``python benchmarks/soak.py [--sim-hours 1] [--speedup 30] [--seed 0] [--out DIR]``
-(through ``/work/bin/heavy`` on a shared machine: it keeps a core busy for minutes).
+(it keeps a core busy for minutes: on a shared machine, run it when the machine is quiet).
 
 What runs, each in its own process, meeting only over UDP on 127.0.0.1:
 
