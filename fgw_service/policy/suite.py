@@ -8,10 +8,14 @@ steady-state horizon by default (read at the paper's horizon too), and writes:
   share of the oracle at each horizon (with the worst seed), the best applicable paper baseline,
   and the suite's mean and worst share per method and horizon;
 * ``OUT/suite.md``: the same as a table, one row per scenario;
-* ``OUT/scenarios/<name>/metrics.json``: each scenario's full evaluation (every run).
+* ``OUT/scenarios/<name>/metrics.json`` and ``flights.json.gz``: each scenario's full evaluation
+  (every run, and what every link saw), written by the driver from the job's result.
 
 A scenario is one job (:mod:`fgw_service.jobs`): its oracle, then every method under every seed,
-so ``--workers N`` or ``--ray`` spread the suite over cores or machines with the same figures.
+so ``--workers N`` or ``--ray`` spread the suite over cores or machines with the same figures. A
+job carries its scenario's YAML and hands back its files, so workers need no shared disk; a
+``--policy MODEL`` must be readable at the same path on every worker (the shipped policies are
+in the package).
 
 Policies: ``--policy MODEL`` flies on every scenario whose spaces it fits; a scenario named like a
 paper scenario without ``--policy`` gets its shipped policy; any other scenario is evaluated
@@ -31,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from fgw_service.atomic import atomic_write_text
+from fgw_service.atomic import atomic_write_bytes, atomic_write_text
 from fgw_service.jobs import Backend, Job, require_all, run_jobs
 
 __all__ = ["BASELINE_METHODS", "evaluate_scenario_file", "evaluate_suite", "suite_table"]
@@ -60,34 +64,42 @@ def _policy_for(scenario, policy_path: str | None):
 
 def evaluate_scenario_file(
     path: str,
-    out_dir: str,
+    text: str,
     seeds: Sequence[int],
     length_s: float | str | None,
     methods: Sequence[str] | None,
     policy_path: str | None,
     flown_oracle: bool,
 ) -> dict[str, Any]:
-    """One suite job: evaluate one scenario file; its summary row (JSON-ready)."""
-    from fgw_service.config import load_scenario
+    """One suite job: evaluate the scenario file ``path`` whose YAML is ``text`` (sent with the
+    job: a worker on another machine needs no copy of the suite); its summary row (JSON-ready),
+    with the evaluation's files under ``"files"`` (name -> bytes) for the driver to write."""
+    import tempfile
+
+    import yaml
+
+    from fgw_service.config import parse_scenario
     from fgw_service.policy.evaluate import evaluate
 
-    scenario = load_scenario(path)
+    scenario = parse_scenario(yaml.safe_load(text), source=path)
     model, used, note = _policy_for(scenario, policy_path)
     wanted = None
     if methods is not None:
         wanted = [m for m in methods if m != "policy" or model is not None]
-    metrics = evaluate(
-        scenario,
-        out_dir,
-        model=model,
-        policy_path=used,
-        episodes=len(seeds),
-        seed=int(seeds[0]),
-        flown_oracle=flown_oracle,
-        length_s=length_s,
-        methods=wanted,
-        figures=False,
-    )
+    with tempfile.TemporaryDirectory(prefix="fgw-suite-") as tmp:
+        metrics = evaluate(
+            scenario,
+            tmp,
+            model=model,
+            policy_path=used,
+            episodes=len(seeds),
+            seed=int(seeds[0]),
+            flown_oracle=flown_oracle,
+            length_s=length_s,
+            methods=wanted,
+            figures=False,
+        )
+        files = {f.name: f.read_bytes() for f in sorted(Path(tmp).iterdir()) if f.is_file()}
     oracle = metrics["oracle"]["min_throughput_mbps"]
     row: dict[str, Any] = {
         "scenario": scenario.name,
@@ -117,6 +129,7 @@ def evaluate_scenario_file(
     row["best_baseline"] = {
         h: _best_baseline(row["methods"], h) for h in metrics["horizons"]
     }
+    row["files"] = files
     return row
 
 
@@ -206,13 +219,21 @@ def evaluate_suite(
         Job(
             name=name,
             fn=evaluate_scenario_file,
-            args=(str(f), str(out / "scenarios" / name), [int(v) for v in seeds], length_s,
-                  None if methods is None else list(methods), policy_path, flown_oracle),
+            args=(str(f), Path(f).read_text(encoding="utf-8"), [int(v) for v in seeds],
+                  length_s, None if methods is None else list(methods), policy_path,
+                  flown_oracle),
         )
         for name, f in zip(names, files, strict=True)
     ]
     results = require_all(run_jobs(jobs, backend, progress))
-    rows = [results[name] for name in names]
+    rows = []
+    for name in names:  # each scenario's files written here, wherever its job ran
+        row = dict(results[name])
+        where = out / "scenarios" / name
+        where.mkdir(parents=True, exist_ok=True)
+        for file_name, data in row.pop("files").items():
+            atomic_write_bytes(where / file_name, data)
+        rows.append(row)
     suite = {
         "seeds": [int(v) for v in seeds],
         "length_s": length_s,

@@ -94,6 +94,9 @@ def test_suite_evaluation_writes_one_table_and_one_json(tmp_path, capsys) -> Non
             for v in row["methods"].values():
                 assert len(v[h]["per_seed_fraction_of_oracle"]) == 2
                 assert v[h]["worst_fraction_of_oracle"] == min(v[h]["per_seed_fraction_of_oracle"])
+        # written by the driver from the job's result: no disk shared with the workers needed
+        assert (out / "scenarios" / path.stem / "flights.json.gz").read_bytes()[:2] == b"\x1f\x8b"
+        assert "files" not in row
         on_disk = json.loads((out / "scenarios" / path.stem / "metrics.json").read_text())
         assert on_disk["length_s"] == 30.0 and on_disk["seeds"] == [0, 1]
     relock = suite["summary"]["steady"]["relock"]
