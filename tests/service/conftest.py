@@ -293,3 +293,21 @@ def sitl_factory() -> Iterator[Any]:
     for p in started:
         if p.proc is not None and p.proc.poll() is None:
             p.stop()
+
+
+def write_straight_flight(record: Any, scenario: str, decisions: int) -> None:
+    """A made-up flight into ``record`` (a FlightRecord): the start line of a two-UAV
+    per-link scenario, then ``decisions`` decisions flying the FGW 5 m a second south-west."""
+    record.write(
+        "start", scenario=scenario, vehicles=["fgw", "fap"], metrics="sitl",
+        links=[["backhaul", "fgw"], ["fgw", "fap"]], interval_s=1.0,
+        venue=[1000.0, 1000.0], backhaul_m=[0.0, 0.0, 0.0],
+    )
+    for k in range(decisions):
+        xy = [500.0 - 5 * k, 500.0 - 5 * k, 40.0]
+        record.write(
+            "decision", t_s=float(k + 1), setpoint_m=xy[:2], action="LEFT",
+            positions_m={"fgw": xy, "fap": [1000.0, 1000.0, 40.0]},
+            link_throughputs_mbps=[11.0, 20.0], balanced_mbps={"fgw": 11.0, "fap": 20.0},
+            inference_ms=0.5,
+        )

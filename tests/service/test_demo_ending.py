@@ -17,7 +17,7 @@ from fgw_service.service import demo as demo_module
 from fgw_service.service.demo import free_base_port
 from fgw_service.service.record import FlightRecord
 from fgw_service.service.run import RunResult, run_service
-from tests.service.conftest import scenario_with
+from tests.service.conftest import scenario_with, write_straight_flight
 
 
 class _Proc:
@@ -28,19 +28,7 @@ class _Proc:
 def _fake_flight(decisions: int, interrupted: str | None):
     def run_service(scenario, policy, endpoints, log_dir, **_kw):
         record = FlightRecord(log_dir / "flight.jsonl")
-        record.write(
-            "start", scenario=scenario.name, vehicles=["fgw", "fap"], metrics="sitl",
-            links=[["backhaul", "fgw"], ["fgw", "fap"]], interval_s=1.0,
-            venue=[1000.0, 1000.0], backhaul_m=[0.0, 0.0, 0.0],
-        )
-        for k in range(decisions):
-            xy = [500.0 - 5 * k, 500.0 - 5 * k, 40.0]
-            record.write(
-                "decision", t_s=float(k + 1), setpoint_m=xy[:2], action="LEFT",
-                positions_m={"fgw": xy, "fap": [1000.0, 1000.0, 40.0]},
-                link_throughputs_mbps=[11.0, 20.0], balanced_mbps={"fgw": 11.0, "fap": 20.0},
-                inference_ms=0.5,
-            )
+        write_straight_flight(record, scenario.name, decisions)
         reason = f"signal {interrupted}" if interrupted else f"flew {decisions} decisions"
         record.write("end", reason=reason)
         record.close()

@@ -6,23 +6,12 @@ from __future__ import annotations
 
 from fgw_service.cli import main
 from fgw_service.service.record import FlightRecord
+from tests.service.conftest import write_straight_flight
 
 
 def _record(path, decisions: int = 5) -> None:
     record = FlightRecord(path)
-    record.write(
-        "start", scenario="asymmetric", vehicles=["fgw", "fap"], metrics="sitl",
-        links=[["backhaul", "fgw"], ["fgw", "fap"]], interval_s=1.0,
-        venue=[1000.0, 1000.0], backhaul_m=[0.0, 0.0, 0.0],
-    )
-    for k in range(decisions):
-        xy = [500.0 - 5 * k, 500.0 - 5 * k, 40.0]
-        record.write(
-            "decision", t_s=float(k + 1), setpoint_m=xy[:2], action="LEFT",
-            positions_m={"fgw": xy, "fap": [1000.0, 1000.0, 40.0]},
-            link_throughputs_mbps=[11.0, 20.0], balanced_mbps={"fgw": 11.0, "fap": 20.0},
-            inference_ms=0.5,
-        )
+    write_straight_flight(record, "asymmetric", decisions)
     record.close()
 
 
