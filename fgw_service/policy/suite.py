@@ -208,6 +208,8 @@ def evaluate_suite(
         raise ValueError("suite: no scenario files")
     if not seeds:
         raise ValueError("suite: no seeds")
+    if list(seeds) != list(range(int(seeds[0]), int(seeds[0]) + len(seeds))):
+        raise ValueError(f"suite: seeds must be consecutive (K .. K+N-1), got {list(seeds)}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = [Path(f).stem for f in files]
