@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -227,18 +226,15 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def _length(text: str) -> float | str:
-    """An argparse type for ``--length-s``: ``steady`` or seconds (>= the 20-s window)."""
+    """An argparse type for ``--length-s``: ``steady`` or seconds (the episode's own check)."""
+    from fgw_service.policy.episode import episode_length
+
     if text == "steady":
         return text
     try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 20):
-        raise argparse.ArgumentTypeError(
-            f"expected 'steady' or a number of seconds >= 20, got {text!r}"
-        )
-    return value
+        return episode_length(text, also="'steady' or ")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _methods(text: str) -> list[str]:

@@ -27,6 +27,7 @@ __all__ = [
     "LAST_S",
     "Controller",
     "baseline_controller",
+    "episode_length",
     "horizons",
     "policy_controller",
     "run_episode",
@@ -61,15 +62,30 @@ def baseline_controller(baseline: Baseline) -> Controller:
     return act
 
 
+def episode_length(length_s: object, name: str | None = None, also: str = "") -> float:
+    """``length_s`` as an episode length: a number of seconds, finite and at least
+    :data:`LAST_S` (the headline window must fit). Else a ValueError naming ``name`` and the
+    value (``also``: the other values the caller accepts, e.g. ``"'steady' or "``)."""
+    try:
+        value = float(length_s)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(length_s, bool) or not (math.isfinite(value) and value >= LAST_S):
+        where = f"{name}: " if name else ""
+        raise ValueError(
+            f"{where}expected {also}a number of seconds >= {LAST_S:g}, got {length_s!r}"
+        )
+    return value
+
+
 def with_length(scenario: Scenario, length_s: float | None) -> Scenario:
-    """The scenario with episodes of ``length_s`` (``None``: unchanged). Only the episode's end
-    moves: the FAPs' plans, the decision interval and the paper's horizon for reading the
-    figures (:func:`horizons`) are the scenario's."""
-    if length_s is None or float(length_s) == scenario.episode.length_s:
-        return scenario
-    length = float(length_s)
-    if not (math.isfinite(length) and length >= LAST_S):
-        raise ValueError(f"episode length must be at least {LAST_S:g} s, got {length_s!r}")
+    """The scenario with episodes of ``length_s`` (``None`` or its own: unchanged; another
+    length is checked by :func:`episode_length`). Only the episode's end moves: the FAPs' plans,
+    the decision interval and the paper's horizon for reading the figures (:func:`horizons`) are
+    the scenario's."""
+    if length_s is None or length_s == scenario.episode.length_s:
+        return scenario  # the scenario's own length, however short, stays allowed
+    length = episode_length(length_s, "length_s")
     episode = scenario.episode.model_copy(update={"length_s": length})
     return scenario.model_copy(update={"episode": episode})
 
@@ -88,14 +104,17 @@ def horizons(scenario: Scenario, length_s: float) -> dict[str, float]:
 
 
 def window_throughputs(
-    times_s: Sequence[float], series: Mapping[str, Sequence[float]], end_s: float
+    series: Mapping[str, Sequence[float]], end_s: float, decision_s: float
 ) -> dict[str, float]:
-    """Each node's mean throughput over the :data:`LAST_S` before ``end_s``."""
-    t = np.asarray(times_s, dtype=float)
-    sel = (t > end_s - LAST_S + 1e-9) & (t <= end_s + 1e-9)
-    if not sel.any():
-        raise ValueError(f"no decision in the {LAST_S:g} s before {end_s:g} s")
-    return {n: float(np.mean(np.asarray(v, dtype=float)[sel])) for n, v in series.items()}
+    """Each node's mean throughput over the :data:`LAST_S` before ``end_s``: the decisions
+    ``end - LAST_S / decision_s .. end - 1`` of per-decision ``series`` (decision ``k`` ends at
+    ``(k + 1) * decision_s``), fewer where the episode is shorter."""
+    count = len(next(iter(series.values())))
+    end = int(round(end_s / decision_s))
+    if not 1 <= end <= count:
+        raise ValueError(f"no decision ends at {end_s:g} s in an episode of {count} decisions")
+    start = max(0, end - max(1, int(round(LAST_S / decision_s))))
+    return {n: float(np.mean(v[start:end])) for n, v in series.items()}
 
 
 def run_episode(
@@ -144,8 +163,7 @@ def run_episode(
     nodes = list(per_node[0])
     series = {n: [round(p[n], 4) for p in per_node] for n in nodes}
     decision_s = s.episode.decision_interval_s
-    last = max(1, int(round(LAST_S / decision_s)))
-    last_mean = {n: float(np.mean(series[n][-last:])) for n in nodes}
+    last_mean = window_throughputs(series, len(times) * decision_s, decision_s)
     final = info["positions_m"]
     fgw_final = np.asarray(final[fgw][:2])
     distances = {
@@ -156,7 +174,7 @@ def run_episode(
     read_at = horizons(paper_scenario, scenario.episode.length_s)
     at = {}
     for name, end in read_at.items():
-        means = window_throughputs(times, series, end)
+        means = window_throughputs(series, end, decision_s)
         at[name] = {
             "end_s": end,
             "last20s_throughput_mbps": means,

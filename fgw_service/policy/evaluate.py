@@ -41,6 +41,7 @@ from fgw_service.policy.episode import (
     LAST_S,
     Controller,
     baseline_controller,
+    episode_length,
     horizons,
     policy_controller,
     run_episode,
@@ -129,10 +130,7 @@ def evaluation_length(scenario: Scenario, length_s: float | str | None) -> float
         return float(scenario.episode.length_s)
     if length_s == "steady":
         return float(scenario.steady_state_s)
-    value = float(length_s)
-    if not (math.isfinite(value) and value >= LAST_S):
-        raise ValueError(f"length_s must be 'steady' or at least {LAST_S:g} s, got {length_s!r}")
-    return value
+    return episode_length(length_s, "length_s", also="'steady' or ")
 
 
 def seconds_to_fraction(
