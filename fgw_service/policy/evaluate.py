@@ -36,7 +36,7 @@ import numpy as np
 
 from fgw_service.atomic import atomic_write_text
 from fgw_service.config import Scenario
-from fgw_service.policy.baselines import Baseline
+from fgw_service.policy.baselines import BASELINES, Baseline
 from fgw_service.policy.episode import (
     LAST_S,
     Controller,
@@ -95,7 +95,7 @@ def applicable_baselines(scenario: Scenario) -> list[str]:
 
 
 #: every method the evaluation knows; ``policy`` needs a model
-METHODS = ("policy", "equal_snr", "midpoint", "centroid", "relock")
+METHODS = ("policy", *BASELINES, "relock")
 
 
 def method_names(
@@ -112,7 +112,7 @@ def method_names(
             raise ValueError(f"method {m!r} is not one of {', '.join(METHODS)}")
         if m == "policy" and not has_policy:
             raise ValueError("method 'policy' needs a policy (--policy MODEL, or a shipped one)")
-        if m in ("equal_snr", "midpoint", "centroid") and m not in applicable_baselines(scenario):
+        if m in BASELINES and m not in applicable_baselines(scenario):
             raise ValueError(
                 f"baseline {m!r} does not apply to scenario {scenario.name!r} "
                 f"({len(scenario.faps)} FAPs; applicable: "

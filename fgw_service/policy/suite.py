@@ -37,11 +37,10 @@ import numpy as np
 
 from fgw_service.atomic import atomic_write_bytes, atomic_write_text
 from fgw_service.jobs import Backend, Job, require_all, run_jobs
+from fgw_service.policy.baselines import BASELINES  # the best applicable one is the bar
 
-__all__ = ["BASELINE_METHODS", "evaluate_scenario_file", "evaluate_suite", "suite_table"]
+__all__ = ["evaluate_scenario_file", "evaluate_suite", "suite_table"]
 
-#: the paper's baselines among the methods: the best applicable one is the bar to clear
-BASELINE_METHODS = ("equal_snr", "midpoint", "centroid")
 
 
 def _policy_for(scenario, policy_path: str | None):
@@ -135,7 +134,7 @@ def evaluate_scenario_file(
 
 def _best_baseline(methods: dict[str, Any], horizon: str) -> dict[str, Any] | None:
     got = [(m, v[horizon]["fraction_of_oracle"]) for m, v in methods.items()
-           if m in BASELINE_METHODS and horizon in v]
+           if m in BASELINES and horizon in v]
     if not got:
         return None
     name, share = max(got, key=lambda mv: mv[1])
