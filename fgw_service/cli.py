@@ -337,7 +337,7 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
         seeds,
         length_s=length,
         methods=args.methods,
-        policy_path=args.policy,
+        policy_path=False if args.no_policy else args.policy,
         flown_oracle=False,
         backend=backend,
         progress=progress,

@@ -18,8 +18,9 @@ job carries its scenario's YAML and hands back its files, so workers need no sha
 in the package).
 
 Policies: ``--policy MODEL`` flies on every scenario whose spaces it fits; a scenario named like a
-paper scenario without ``--policy`` gets its shipped policy; any other scenario is evaluated
-without a policy, and the table says so.
+paper scenario without ``--policy`` gets its shipped policy; any other scenario, and every one
+with ``--no-policy`` (``policy_path=False``), is evaluated without a policy, and the table says
+so.
 
 Owns the suite's protocol (which scenarios, which policy where) and its summary; one scenario's
 evaluation is :mod:`fgw_service.policy.evaluate`'s.
@@ -43,12 +44,14 @@ __all__ = ["evaluate_scenario_file", "evaluate_suite", "suite_table"]
 
 
 
-def _policy_for(scenario, policy_path: str | None):
+def _policy_for(scenario, policy_path: str | bool | None):
     """(model, path, note): the policy flown on ``scenario`` and why there is none."""
     from fgw_service.policy.observation import policy_mismatch
     from fgw_service.policy.shipped import SHIPPED_SCENARIOS, shipped_policy
     from fgw_service.policy.train import load_policy
 
+    if policy_path is False:
+        return None, None, "no policy: evaluated without one (--no-policy)"
     if policy_path is not None:
         model = load_policy(policy_path)
         why = policy_mismatch(model, scenario)
@@ -67,7 +70,7 @@ def evaluate_scenario_file(
     seeds: Sequence[int],
     length_s: float | str | None,
     methods: Sequence[str] | None,
-    policy_path: str | None,
+    policy_path: str | bool | None,
     flown_oracle: bool,
 ) -> dict[str, Any]:
     """One suite job: evaluate the scenario file ``path`` whose YAML is ``text`` (sent with the
@@ -196,13 +199,14 @@ def evaluate_suite(
     seeds: Sequence[int],
     length_s: float | str | None = "steady",
     methods: Sequence[str] | None = None,
-    policy_path: str | None = None,
+    policy_path: str | bool | None = None,
     flown_oracle: bool = False,
     backend: Backend | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Evaluate every scenario file; write ``suite.json``, ``suite.md`` and each scenario's
-    ``metrics.json``; return the suite summary."""
+    ``metrics.json``; return the suite summary. ``policy_path``: a model for every scenario it
+    fits, ``None`` for the shipped ones, ``False`` for none."""
     if not files:
         raise ValueError("suite: no scenario files")
     if not seeds:

@@ -107,3 +107,13 @@ def test_suite_evaluation_writes_one_table_and_one_json(tmp_path, capsys) -> Non
     assert "## horizon: steady" in table and "| **mean** |" in table
     assert all(p.stem in table for p in files)
     assert "relock" in printed and "suite.json" in printed
+
+
+def test_a_suite_flies_the_shipped_policy_on_a_paper_scenario_unless_told_not_to() -> None:
+    from fgw_service.policy.suite import _policy_for
+
+    s = scenario("asymmetric")
+    model, used, note = _policy_for(s, None)
+    assert model is not None and used.endswith("asymmetric.zip") and note is None
+    model, used, note = _policy_for(s, False)
+    assert model is None and used is None and "--no-policy" in note
