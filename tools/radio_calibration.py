@@ -19,13 +19,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from fgw_service.policy.replay import fisher_exact  # noqa: E402
 from fgw_service.radio.calibration import (  # noqa: E402
+    DEAD_MBPS,
     compare_curve,
     compare_static,
     compare_step,
     find_references,
     step_args,
     tolerance_mbps,
+    wilson_interval,
 )
 from fgw_service.radio.sweep import step  # noqa: E402
 
@@ -37,8 +40,9 @@ def markdown_table(directory: Path) -> str:
     step_lines = ["| reference | ns-3 t90 (s) | model t90 (s) | ratio | ns-3 level | "
                   "model level | within x1.5 |", "| --- | --- | --- | --- | --- | --- | --- |"]
     static_lines = ["| reference | distance | ns-3 runs | ns-3 mean (Mbit/s) | model mean, 100 "
-                    "runs | within target | every ns-3 outcome in the model |",
-                    "| --- | --- | --- | --- | --- | --- | --- |"]
+                    "runs | within target | every ns-3 outcome in the model | ns-3 dead "
+                    "(95 % interval) | model dead | Fisher p |",
+                    "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for ref in find_references(directory):
         p = ref.params
         rssi = "off" if p.min_rssi_dbm is None else f"{p.min_rssi_dbm:g} dBm"
@@ -59,10 +63,16 @@ def markdown_table(directory: Path) -> str:
                          f"{n_ok}/{len(ag.distances_m)} | {'; '.join(notes)} |")
         elif ref.kind == "static":
             sa = compare_static(ref)
-            static_lines.append(f"| {sa.name} | {sa.distance_m:g} m | {len(sa.ns3_levels_mbps)} | "
+            n, m = len(sa.ns3_levels_mbps), len(sa.model_levels_mbps)
+            nd = sum(v < DEAD_MBPS for v in sa.ns3_levels_mbps)
+            md = sum(v < DEAD_MBPS for v in sa.model_levels_mbps)
+            lo, hi = wilson_interval(nd, n)
+            static_lines.append(f"| {sa.name} | {sa.distance_m:g} m | {n} | "
                                 f"{sa.ns3_mean_mbps:.2f} | {sa.model_mean_mbps:.2f} | "
                                 f"{'yes' if sa.ok else 'no'} | "
-                                f"{'yes' if sa.outcomes_ok else 'no'} |")
+                                f"{'yes' if sa.outcomes_ok else 'no'} | "
+                                f"{nd}/{n} ({lo:.2f}-{hi:.2f}) | {md / m:.2f} | "
+                                f"{fisher_exact(nd, n - nd, md, m - md):.2f} |")
         else:
             st = compare_step(ref)
             step_lines.append(f"| {st.name} | {st.ns3_time_s:.1f} | {st.model_time_s:.1f} | "

@@ -15,6 +15,7 @@ report that ``docs/radio.md`` carries (Markdown table, figures) is ``tools/radio
 from __future__ import annotations
 
 import csv
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -105,6 +106,16 @@ def find_references(directory: Path) -> list[Reference]:
     return refs
 
 
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a share of ``k`` in ``n`` (``z`` 1.96)."""
+    if n <= 0 or not 0 <= k <= n:
+        raise ValueError(f"k, n: need 0 <= k <= n and n > 0, got {k}, {n}")
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
 def tolerance_mbps(ns3_mbps: float) -> float:
     """The allowed deviation at an ns-3 throughput: max(10 %, 1.5 Mbit/s)."""
     return max(REL_TOL * ns3_mbps, ABS_TOL_MBPS)
@@ -117,6 +128,9 @@ def tolerance_mbps(ns3_mbps: float) -> float:
 STALL_FRACTION = 0.5
 #: The edge of coverage: the last distance where ns-3 delivers at least this, Mbit/s.
 COVERAGE_MBPS = 1.0
+#: A run is dead when its measured seconds carried less than this, Mbit/s (ns-3's dead runs
+#: carry nothing: issue 18, docs/radio.md "Links that die").
+DEAD_MBPS = 0.01
 
 
 def maxdelay_regime_mbps(params: LinkParams, packet_bytes: int = 1400) -> float:

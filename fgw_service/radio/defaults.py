@@ -90,6 +90,12 @@ MAX_AMPDU_BYTES = 65535
 BLOCK_ACK_WINDOW_MPDUS = 64
 #: ``WifiMac::FrameRetryLimit``: 7.
 FRAME_RETRY_LIMIT = 7
+#: Failed BlockAckReqs after which one is given up: 0, never. A BlockAckReq is a control
+#: frame, whose retry count ns-3 3.44 never increments
+#: (``WifiRemoteStationManager::DoIncrementRetryCountOnTxFailure``); it is repeated while an
+#: MPDU in flight is unexpired (``BlockAckManager::NeedBarRetransmission``) and sent again
+#: before any data while data are queued (``AddToSendBarIfDataQueuedList``).
+BAR_RETRY_LIMIT = 0
 #: ``WifiMacQueue::MaxSize``: 500 packets.
 MAC_QUEUE_PACKETS = 500
 #: ``WifiMacQueue::MaxDelay``: MPDUs queued longer are dropped (wifi-mac-queue.cc), s.

@@ -92,17 +92,17 @@ class LinkParams:
             sampling), but ns-3 3.44's HtFrameExchangeManager builds the A-MPDU regardless
             (MpduAggregator never reads that flag; ForwardPsduDown sets it back on), so ns-3
             samples with full A-MPDUs: True (default) reproduces ns-3, False Minstrel's intent.
-        bar_retry_limit: failed BlockAckReqs after which a BlockAckReq is given up (default 7,
-            the model's behaviour the agreement tests and golden flights were made with); 0:
-            never, as ns-3 3.44 (issue 18): a BlockAckReq is a control frame, whose retry
-            count is never incremented (WifiRemoteStationManager::
-            DoIncrementRetryCountOnTxFailure); it is
-            repeated while an MPDU in flight is unexpired (BlockAckManager::
-            NeedBarRetransmission) and sent again before any data while data are queued
-            (AddToSendBarIfDataQueuedList). It goes at the BlockAck's rate for the rate
-            manager's data rate (HtFrameExchangeManager::SendMpduFromBaManager), so a link whose
-            Minstrel-HT rate froze high can stay dead until that control rate gets through
-            (docs/radio.md, "Links that die", which says what keeps 0 from being the default).
+        bar_retry_limit: failed BlockAckReqs after which a BlockAckReq is given up; 0
+            (default): never, as ns-3 3.44 (issue 18): a BlockAckReq is a control frame, whose
+            retry count is never incremented (WifiRemoteStationManager::
+            DoIncrementRetryCountOnTxFailure); it is repeated while an MPDU in flight is
+            unexpired (BlockAckManager::NeedBarRetransmission) and sent again before any data
+            while data are queued (AddToSendBarIfDataQueuedList). It goes at the BlockAck's
+            rate for the rate manager's data rate (HtFrameExchangeManager::
+            SendMpduFromBaManager), so a link whose Minstrel-HT rate froze high can stay dead
+            until that control rate gets through (docs/radio.md, "Links that die"). 7 was the
+            model's rule before issue 18 (a BlockAckReq dropped after 7 failures: no link
+            ever dies).
     """
 
     tx_power_dbm: float = S.TX_POWER.default  # type: ignore[assignment]
@@ -128,7 +128,7 @@ class LinkParams:
     minstrel_ewma_level: int = d.MINSTREL_EWMA_LEVEL
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
     minstrel_aggregate_samples: bool = True
-    bar_retry_limit: int = 7
+    bar_retry_limit: int = S.BAR_RETRY_LIMIT.default  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         for setting in _CHECKED:
@@ -153,7 +153,6 @@ class LinkParams:
             ("cw_max", 1, 32767),
             ("minstrel_ewma_level", 0, 100),
             ("minstrel_sample_columns", 1, 64),
-            ("bar_retry_limit", 0, 1000),
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
@@ -196,6 +195,7 @@ class LinkParams:
 _CHECKED = (
     S.TX_POWER, S.TX_GAIN, S.RX_GAIN, S.FRIIS_FREQUENCY, S.CHANNEL_FREQUENCY, S.NOISE_FIGURE,
     S.MIN_RSSI, S.PREAMBLE_THRESHOLD, S.MAX_AMPDU, S.QUEUE_PACKETS, S.QUEUE_MAX_DELAY,
+    S.BAR_RETRY_LIMIT,
 )
 
 

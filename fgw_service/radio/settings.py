@@ -104,6 +104,9 @@ QUEUE_MAX_DELAY = Setting("queue_max_delay_s", d.MAC_QUEUE_MAX_DELAY_S, 0.0, 360
                           "MPDUs queued longer are dropped, 0 disables (ns-3 MaxDelay 500 ms)")
 PACKET_BYTES = Setting("packet_bytes", d.PACKET_BYTES, 64, 2200, "bytes",
                        "UDP payload per packet (the paper's 1400)", integer=True)
+BAR_RETRY_LIMIT = Setting("bar_retry_limit", d.BAR_RETRY_LIMIT, 0, 1000, "BlockAckReqs",
+                          "failed BlockAckReqs after which one is given up, 0 never "
+                          "(ns-3 3.44 never gives up a BlockAckReq)", integer=True)
 CONSTANT_MCS = Setting("constant_mcs", 7, 0, 15, "",
                        "HT MCS of the constant rate manager", integer=True)
 #: The load a flow offers; a link's load is the sum of its flows' (topology), bounded by

@@ -23,7 +23,8 @@ def test_a_sweep_on_a_process_pool_matches_the_inline_one(tmp_path) -> None:
     # a link swept alone gives the figures it gives beside the other
     alone = sweep_links(s, 3, [1])[0]
     both = sweep_links(s, 3, [0, 1])[1]
-    assert alone == both and alone[5]["fap_throughput_mbps"] > 0
+    # (the FAP link starts 1,379 m out, where a link can die until about 780 m: issue 18)
+    assert alone == both and max(r["fap_throughput_mbps"] for r in alone) > 0
     # another seed, other figures (the seed reaches the links)
     assert run_sweep(s, tmp_path / "other", seed=4)["rows"] != inline["rows"]
 

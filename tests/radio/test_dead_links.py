@@ -1,8 +1,8 @@
 """Links that die at marginal SNR and stay dead, as in ns-3 3.44 (issue 18; docs/radio.md,
 "Links that die").
 
-ns-3 never gives up a BlockAckReq (the model does the same with ``bar_retry_limit=0``, which
-every test here sets), and sends it at the BlockAck rate of Minstrel-HT's current
+ns-3 never gives up a BlockAckReq (nor does the model: ``bar_retry_limit=0``, its default
+since issue 18), and sends it at the BlockAck rate of Minstrel-HT's current
 data rate; a rate that froze high (no report ever picks another while only BlockAckReqs fail)
 puts it at 24 Mbit/s, which cannot get through at 1,000-1,400 m of the paper's settings. The
 references (``tests/data/ns3/static_yans_16dbm_5150_nopd_*m_20runs.csv``, ``path_1379_500_*``,
@@ -22,29 +22,20 @@ import pytest
 
 from fgw_service.radio import Link
 from fgw_service.radio.calibration import (
-    Reference,
+    DEAD_MBPS,
     StaticAgreement,
     compare_static,
     read_reference,
     tolerance_mbps,
+    wilson_interval,
 )
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "ns3"
 STATICS = sorted(DATA.glob("static_yans_16dbm_5150_nopd_*m_20runs.csv"),
                  key=lambda p: int(p.stem.split("_")[-2][:-1]))  # by distance
 APPROACH = DATA / "path_1379_500_yans_nopd.csv"
-#: a run is dead when its measured seconds carried less than this (ns-3's dead runs carry 0)
-DEAD_MBPS = 0.01
 #: model runs per static distance
 MODEL_RUNS = 100
-
-
-def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a share of ``k`` in ``n``."""
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def test_static_references_cover_950_to_1400_m():
@@ -64,15 +55,10 @@ DEAD_SHARE_GAPS = {
 }
 
 
-def _ns3_bar(ref: Reference) -> Reference:
-    """The reference with the model's BlockAckReq never given up, as ns-3's."""
-    return replace(ref, params=ref.params.replace(bar_retry_limit=0))
-
-
 @cache
 def _static(path: Path) -> StaticAgreement:
     """ns-3's runs and the model's (MODEL_RUNS seeds) at one static reference."""
-    return compare_static(_ns3_bar(read_reference(path)), runs=MODEL_RUNS)
+    return compare_static(read_reference(path), runs=MODEL_RUNS)
 
 
 def _distance(path: Path) -> int:
@@ -112,8 +98,10 @@ def test_the_dead_share_is_right_over_the_whole_band():
 
 def test_giving_up_the_blockackreq_would_never_kill_the_link():
     """The mechanism, not a tuning: with the BlockAckReq dropped after 7 failures (the model
-    before issue 18) no run dies at 1,400 m, where most of ns-3's do."""
+    before issue 18) no run dies at 1,400 m, where most of ns-3's do; with the default (never
+    given up, as ns-3) most do."""
     ref = read_reference(DATA / "static_yans_16dbm_5150_nopd_1400m_20runs.csv")
+    assert ref.params.bar_retry_limit == 0
     for limit, low, high in ((0, 0.4, 1.0), (7, 0.0, 0.05)):
         sa = compare_static(replace(ref, params=ref.params.replace(bar_retry_limit=limit)),
                             runs=40)
@@ -149,7 +137,7 @@ def _revival(levels: np.ndarray, t_s: np.ndarray, hold_s: float) -> float | None
 def _approach_runs() -> tuple[list[float | None], list[float | None]]:
     """Per run, ns-3's (20) and the model's (MODEL_RUNS seeds): ``None`` for a run alive at
     the end of the hold at 1379 m, else the time it first carries again."""
-    ref = _ns3_bar(read_reference(APPROACH))
+    ref = read_reference(APPROACH)
     points, hold_s, seconds = _approach()
     t_bins = np.array([r["t_start_s"] for r in ref.rows])
     runs = [k for k in ref.rows[0] if k.startswith("mbps_run")]
@@ -198,7 +186,7 @@ def test_preliminary_sweep_within_2_mbps_rms_on_both_links():
     path = DATA / "sweep_yans_16dbm_5150_nopd_20runs.csv"
     if not path.exists():
         path = DATA / "sweep_yans_16dbm_5150_nopd.csv"
-    ref = _ns3_bar(read_reference(path))
+    ref = read_reference(path)
     assert ref.kind == "sweep" and ref.error_model == "yans" and ref.params.min_rssi_dbm is None
     rows = ref.rows
     for link_name in ("backhaul", "fap"):

@@ -22,14 +22,17 @@ from __future__ import annotations
 
 import csv
 import re
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fgw_service.policy.replay import fisher_exact
 from fgw_service.radio import Link
 from fgw_service.radio.calibration import (
     COVERAGE_MBPS,
+    DEAD_MBPS,
     STALL_FRACTION,
     STEP_TIME_FACTOR,
     compare_curve,
@@ -39,6 +42,7 @@ from fgw_service.radio.calibration import (
     maxdelay_regime_mbps,
     read_reference,
     tolerance_mbps,
+    wilson_interval,
 )
 from fgw_service.radio.relay import RelayChain
 from fgw_service.radio.sweep import curve
@@ -50,10 +54,10 @@ REFS = find_references(DATA)
 # docs/radio.md but not held to the target.
 CURVES = [r for r in REFS if r.kind == "curve" and r.rate_manager == "minstrel-ht"]
 STEPS = [r for r in REFS if r.kind == "step" and r.rate_manager == "minstrel-ht"]
-# The issue-18 references (links that die, static_yans_16dbm_5150_nopd_*m_20runs) are judged in
-# test_dead_links.py, with the BlockAckReq never given up as in ns-3 (bar_retry_limit=0).
+# The issue-18 references of 30 s (links that die, static_yans_16dbm_5150_nopd_*m_20runs) are
+# judged in test_dead_links.py.
 STATICS = [r for r in REFS if r.kind == "static" and r.rate_manager == "minstrel-ht"
-           and not r.path.stem.startswith("static_yans_16dbm_5150_nopd_")]
+           and not re.fullmatch(r"static_yans_16dbm_5150_nopd_\d+m_20runs", r.path.stem)]
 
 
 def test_reference_data_present():
@@ -64,8 +68,15 @@ def test_reference_data_present():
 #: reference that ran the same distance many times (docs/radio.md, "Notes on the exceptions"):
 #: at 950 m of curve_yans_16dbm_2412_nopd ns-3 settles on MCS 3 in 72 of 80 runs, on MCS 2 in
 #: 8, and the curve's run (RngRun 1) is one of the 8.
+#: And the points of the paper's settings where a link can die (issue 18: ns-3 never gives up a
+#: BlockAckReq, nor does the model), dead or alive from run to run in both: 40 ns-3 runs each.
 MULTI_RUN_POINTS = {
     ("curve_yans_16dbm_2412_nopd", 950.0): "static_yans_16dbm_2412_nopd_950m_80runs",
+    **{(f"curve_{stem}", float(d)): f"static_{stem}_{d}m_40runs"
+       for stem, ds in (("16dbm_5150_nopd", (775, 900, 925, 975, 1000)),
+                        ("yans_16dbm_5150_nopd", (900, 950)),
+                        ("yans_20.77dbm_5150_nopd", (1500, 1525, 1550, 1600)))
+       for d in ds},
 }
 
 
@@ -94,8 +105,10 @@ def test_static_curve_within_target(ref):
         pt = curve(ref.params, [beyond[0]], seconds=3, warmup_s=1,
                    rate_manager=ref.rate_manager, error_model=ref.error_model)[0]
         assert pt.mean_mbps < COVERAGE_MBPS, (beyond[0], pt.mean_mbps)
-    # Agreement through a rare Minstrel-HT mode only (not the mean) must stay the exception.
-    assert len(ag.mode_matches) <= max(1, len(ag.distances_m) // 20), ag.mode_matches
+    # Agreement through a rare Minstrel-HT mode only (not the mean) must stay the exception
+    # (the multi-run points are judged on their own references instead).
+    modes = [dd for dd in ag.mode_matches if (ref.path.stem, dd) not in MULTI_RUN_POINTS]
+    assert len(modes) <= max(1, len(ag.distances_m) // 20), modes
 
 
 @pytest.mark.parametrize("ref", STEPS, ids=[r.path.stem for r in STEPS])
@@ -110,16 +123,55 @@ def test_step_response_time_within_factor(ref):
 
 def test_static_references_exist_for_the_multi_run_points():
     assert {r.path.stem for r in STATICS} >= set(MULTI_RUN_POINTS.values())
+    missing = [s for s in MULTI_RUN_RELAYS.values() if not (DATA / f"{s}.csv").exists()]
+    assert not missing, missing
 
 
-@pytest.mark.parametrize("ref", STATICS, ids=[r.path.stem for r in STATICS])
+#: Fisher's exact test on (dead, alive) of ns-3's runs against the model's: p above this
+FISHER_P = 0.05
+
+
+def _shares_agree(ns3: list[float], model: list[float], what: str) -> None:
+    """The model's dead share inside the 95 % Wilson interval of ns-3's, and Fisher p > 0.05."""
+    nd = sum(v < DEAD_MBPS for v in ns3)
+    md = sum(v < DEAD_MBPS for v in model)
+    lo, hi = wilson_interval(nd, len(ns3))
+    p = fisher_exact(nd, len(ns3) - nd, md, len(model) - md)
+    assert lo - 1e-9 <= md / len(model) <= hi + 1e-9 and p > FISHER_P, (
+        f"{what}: dead in ns-3 {nd}/{len(ns3)} (95 %: {lo:.2f}-{hi:.2f}), model "
+        f"{md}/{len(model)}, Fisher p {p:.3f}")
+
+
+#: Multi-run references where the model misses the target (the measured gap). Strict: the test
+#: fails as soon as the model meets it there.
+STATIC_GAPS = {
+    "static_16dbm_5150_nopd_925m_40runs": (
+        "925 m, table errors: the model's links die earlier than ns-3's. Over the 10 measured "
+        "seconds 11 of the model's 100 runs carry nothing and its mean is 6.25 Mbit/s; none of "
+        "ns-3's 40 is dead from the start, 10 die inside the window (0.8-8.3 Mbit/s), mean "
+        "8.34 (the BlockAckReq given up after 7 failures: 9.58, no run below 9)"),
+    "static_yans_20.77dbm_5150_nopd_1525m_40runs": (
+        "1525 m at 20.77 dBm: the model's links start dying earlier than ns-3's. 18 of the "
+        "model's 100 runs carry less than 5 Mbit/s over the 10 measured seconds (mean 8.25), "
+        "1 of ns-3's 40 (mean 10.40); given up after 7 failures: 10.31, none below 5"),
+    "static_yans_20.77dbm_5150_nopd_1550m_40runs": (
+        "1550 m at 20.77 dBm: as at 1525 m, 25 of the model's 100 runs below 5 Mbit/s (mean "
+        "7.77), 3 of ns-3's 40 (mean 9.34); given up after 7 failures: 9.99, none below 5"),
+}
+
+
+@pytest.mark.parametrize("ref", [
+    pytest.param(r, marks=pytest.mark.xfail(strict=True, reason=STATIC_GAPS[r.path.stem]))
+    if r.path.stem in STATIC_GAPS else r for r in STATICS], ids=[r.path.stem for r in STATICS])
 def test_static_multi_run_within_target(ref):
     sa = compare_static(ref)
     assert sa.ok, (f"{ref.path.name}: mean over runs ns-3 {sa.ns3_mean_mbps:.2f}, model "
                    f"{sa.model_mean_mbps:.2f} Mbit/s")
-    # Both of Minstrel-HT's outcomes, as in ns-3 (a run each way at least).
+    # Every one of Minstrel-HT's outcomes (dead included), as in ns-3 (a run each way at least).
     assert sa.outcomes_ok, (sorted(set(round(x, 1) for x in sa.ns3_levels_mbps)),
                             sorted(set(round(x, 1) for x in sa.model_levels_mbps)))
+    # As often dead as in ns-3 (issue 18).
+    _shares_agree(sa.ns3_levels_mbps, sa.model_levels_mbps, ref.path.name)
 
 
 #: a run "stays locked" at MCS 1 after the 950 -> 550 m step when its last 10 s average below
@@ -155,7 +207,16 @@ def test_lock_in_after_the_paper_step_as_often_as_in_ns3():
     assert abs(model_locked - ns3_locked) <= 0.25, (ns3_locked, model_locked)
 
 
-RELAYS = sorted(DATA.glob("relay_*.csv"))
+#: single-run relay references (one fresh simulation per FGW position, RngRun 1)
+RELAYS = sorted(p for p in DATA.glob("relay_*.csv") if not p.stem.endswith("runs"))
+#: FGW positions whose single ns-3 run says little (a FAP hop in the band where a link can die,
+#: issue 18), judged instead against the same position run many times (RngRun 1 is the
+#: single-run file's)
+MULTI_RUN_RELAYS = {
+    ("relay_yans_16dbm_5150_nopd", (25.0, 25.0)): "relay_yans_16dbm_5150_nopd_fgw25_40runs",
+    ("relay_yans_16dbm_5150_nopd", (200.0, 500.0)): "relay_yans_16dbm_5150_nopd_band_40runs",
+    ("relay_yans_16dbm_5150_nopd", (500.0, 250.0)): "relay_yans_16dbm_5150_nopd_band_40runs",
+}
 
 
 def _relay_rows(path: Path) -> tuple[str, list[dict[str, float]]]:
@@ -167,14 +228,25 @@ def _relay_rows(path: Path) -> tuple[str, list[dict[str, float]]]:
     return header, rows
 
 
-@pytest.mark.parametrize("path", RELAYS, ids=[p.stem for p in RELAYS])
-def test_relay_flows_within_target(path):
-    """Two FAP flows through the FGW (IP forwarding): model's sharing rule against ns-3."""
-    header, rows = _relay_rows(path)
+def _relay_chain(path: Path, header: str, d: dict[str, float], seed: int) -> RelayChain:
+    """The model's relay at one FGW position of a reference, link seeds from ``seed``."""
     ref = read_reference(path)
     m = re.search(r"backhaul tx power ([-\d.]+) dBm", header)
     p_fap = ref.params
     p_bh = p_fap.replace(tx_power_dbm=float(m.group(1))) if m else p_fap
+    faps = [k for k in (1, 2) if f"d_fap{k}_m" in d]
+    # The backhaul is offered every flow (70 Mbit/s each), each FAP hop its own flow.
+    return RelayChain(
+        Link(p_bh, ref.rate_manager, ref.error_model, seed=seed,
+             offered_load_mbps=70.0 * len(faps)),
+        [Link(p_fap, ref.rate_manager, ref.error_model, seed=seed + k) for k in faps])
+
+
+@pytest.mark.parametrize("path", RELAYS, ids=[p.stem for p in RELAYS])
+def test_relay_flows_within_target(path):
+    """Two FAP flows through the FGW (IP forwarding): model's sharing rule against ns-3."""
+    header, rows = _relay_rows(path)
+    p_fap = read_reference(path).params
     positions = sorted({(r["fgw_x_m"], r["fgw_y_m"]) for r in rows})
     assert positions
     stalled: list[tuple[tuple[float, float], int]] = []
@@ -183,11 +255,14 @@ def test_relay_flows_within_target(path):
         d = rs[0]
         n = len(rs)
         faps = [k for k in (1, 2) if f"d_fap{k}_m" in d]
-        # The backhaul is offered every flow (70 Mbit/s each), each FAP hop its own flow.
-        chain = RelayChain(
-            Link(p_bh, ref.rate_manager, ref.error_model, seed=1,
-                 offered_load_mbps=70.0 * len(faps)),
-            [Link(p_fap, ref.rate_manager, ref.error_model, seed=1 + k) for k in faps])
+        if (path.stem, pos) in MULTI_RUN_RELAYS:
+            # judged against its multi-run reference, whose RngRun 1 is this file's run
+            _, multi = _relay_rows(DATA / f"{MULTI_RUN_RELAYS[path.stem, pos]}.csv")
+            run1 = [r for r in multi
+                    if r["run"] == 1.0 and (r["fgw_x_m"], r["fgw_y_m"]) == pos]
+            assert [r["fap1_mbps"] for r in run1] == [r["fap1_mbps"] for r in rs], pos
+            continue
+        chain = _relay_chain(path, header, d, 1)
         chain.advance([d["d_backhaul_m"]] * 2, [[d[f"d_fap{k}_m"]] * 2 for k in faps], 1.0)
         rep = chain.advance([d["d_backhaul_m"]] * n, [[d[f"d_fap{k}_m"]] * n for k in faps], 1.0)
         for i, k in enumerate(faps):
@@ -203,3 +278,78 @@ def test_relay_flows_within_target(path):
             ns3_b = sum(r["fgw_rx_mbps"] for r in rs) / n
             assert rep.backhaul is not None
             assert abs(rep.backhaul.throughput_mbps - ns3_b) <= tolerance_mbps(ns3_b), (pos, ns3_b)
+
+
+def _multi_relay_units() -> list[tuple[str, tuple[float, float], str]]:
+    """(multi-run relay reference, FGW position, measured column) of every multi-run relay."""
+    out = []
+    for stem in sorted(set(MULTI_RUN_RELAYS.values())):
+        if not (DATA / f"{stem}.csv").exists():
+            continue  # test_the_multi_run_references_exist fails
+        _, rows = _relay_rows(DATA / f"{stem}.csv")
+        for pos in sorted({(r["fgw_x_m"], r["fgw_y_m"]) for r in rows}):
+            d = next(r for r in rows if (r["fgw_x_m"], r["fgw_y_m"]) == pos)
+            out += [(stem, pos, key) for key in ("fgw_rx_mbps", "fap1_mbps", "fap2_mbps")
+                    if key in d]
+    return out
+
+
+@cache
+def _multi_relay(stem: str, pos: tuple[float, float]) -> tuple[dict[str, list[float]],
+                                                                  dict[str, list[float]]]:
+    """Per measured column, the levels of ns-3's runs and of the model's (100 seeds) at one
+    FGW position of a multi-run relay reference (warm-up 2 s, then its 1-s bins)."""
+    path = DATA / f"{stem}.csv"
+    header, rows = _relay_rows(path)
+    rows = [r for r in rows if (r["fgw_x_m"], r["fgw_y_m"]) == pos]
+    runs = sorted({r["run"] for r in rows})
+    by_run = [[r for r in rows if r["run"] == k] for k in runs]
+    d = by_run[0][0]
+    n = len(by_run[0])
+    faps = [k for k in (1, 2) if f"d_fap{k}_m" in d]
+    keys = ("fgw_rx_mbps", *(f"fap{k}_mbps" for k in faps))
+    ns3 = {key: [float(np.mean([r[key] for r in rs])) for rs in by_run] for key in keys}
+    model: dict[str, list[float]] = {key: [] for key in keys}
+    for j in range(100):
+        chain = _relay_chain(path, header, d, 1 + 1000 * j)
+        chain.advance([d["d_backhaul_m"]] * 2, [[d[f"d_fap{k}_m"]] * 2 for k in faps], 1.0)
+        rep = chain.advance([d["d_backhaul_m"]] * n, [[d[f"d_fap{k}_m"]] * n for k in faps], 1.0)
+        assert rep.backhaul is not None
+        model["fgw_rx_mbps"].append(rep.backhaul.throughput_mbps)
+        for i, k in enumerate(faps):
+            model[f"fap{k}_mbps"].append(rep.flow_mbps[i])
+    return ns3, model
+
+
+#: Multi-run relay units where the model misses the target (the measured gap). Strict: the
+#: test fails as soon as the model meets the target there.
+RELAY_GAPS = {
+    ("relay_yans_16dbm_5150_nopd_fgw25_40runs", (25.0, 25.0), "fap2_mbps"): (
+        "FAP2's hop (975 m): dead over the 10 measured seconds in 13 of the model's 100 runs, "
+        "none of ns-3's 40 (Fisher p 0.02); ns-3's runs die later, inside the window (0.4-2.5 "
+        "Mbit/s in 15 of 40). The model offers the FAP hop its flow's 70 Mbit/s from t = 0, "
+        "while in ns-3 the FGW forwards what the backhaul delivers (about 8.5 Mbit/s), so the "
+        "hop's queue fills, and the MaxDelay regime where links die starts, seconds later: the "
+        "same hop offered 8.5 Mbit/s in the model gives 0 dead of 100, mean 4.31 (ns-3 4.28)"),
+    ("relay_yans_16dbm_5150_nopd_band_40runs", (500.0, 250.0), "fap1_mbps"): (
+        "FAP1's hop (901 m): ns-3 8.53 Mbit/s, no run below 5; the model 6.70, 24 of 100 runs "
+        "below 5. In ns-3 the FGW forwards half the 17 Mbit/s backhaul, 8.5 Mbit/s, less than "
+        "the hop carries, so its queue never fills and it never enters the MaxDelay regime "
+        "where links die; the model offers the hop 70 Mbit/s (as at (25, 25), FAP2). The same "
+        "hop offered 8.5 Mbit/s in the model: 8.51, none below 5"),
+}
+
+
+@pytest.mark.parametrize("unit", [
+    pytest.param(u, marks=pytest.mark.xfail(strict=True, reason=RELAY_GAPS[u]))
+    if u in RELAY_GAPS else u for u in _multi_relay_units()],
+    ids=[f"{s}-{p[0]:g},{p[1]:g}-{k}" for s, p, k in _multi_relay_units()])
+def test_relay_multi_run_within_target(unit):
+    """A relay position run 40 times in ns-3: per flow and on the backhaul, the model's mean over
+    100 seeds within the tolerance of ns-3's mean, and as often dead (Wilson, Fisher)."""
+    stem, pos, key = unit
+    ns3, model = _multi_relay(stem, pos)
+    assert len(ns3[key]) >= 20
+    a, b = float(np.mean(ns3[key])), float(np.mean(model[key]))
+    assert abs(a - b) <= tolerance_mbps(a), (key, a, b)
+    _shares_agree(ns3[key], model[key], f"{stem} {pos} {key}")

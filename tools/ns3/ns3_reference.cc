@@ -848,7 +848,8 @@ ModeRelay(const LinkSettings& s,
           double backhaulTxDbm,
           double warmupS,
           double seconds,
-          uint32_t run,
+          uint32_t firstRun,
+          int runs,
           const std::string& out,
           const std::string& cmdline)
 {
@@ -857,7 +858,16 @@ ModeRelay(const LinkSettings& s,
     auto dist = [](Vector a, Vector b) { return CalculateDistance(a, b); };
     LinkSettings sb = s;
     sb.txPowerDbm = backhaulTxDbm;
-    for (const auto& pos : fgwPositions)
+    // Each position, and with runs > 1 each run of it (RngRun firstRun..), a fresh simulation.
+    std::vector<std::pair<Vector, uint32_t>> sims;
+    for (const auto& p : fgwPositions)
+    {
+        for (int k = 0; k < runs; ++k)
+        {
+            sims.emplace_back(p, firstRun + static_cast<uint32_t>(k));
+        }
+    }
+    for (const auto& [pos, run] : sims)
     {
         RngSeedManager::SetSeed(1);
         RngSeedManager::SetRun(run);
@@ -945,9 +955,13 @@ ModeRelay(const LinkSettings& s,
                     means[k] += bins[k][i] / n;
                 }
             }
+            if (runs > 1)
+            {
+                body << "," << run;
+            }
             body << "\n";
         }
-        std::cerr << "FGW (" << pos.x << "," << pos.y << "):";
+        std::cerr << "FGW (" << pos.x << "," << pos.y << ") run " << run << ":";
         for (size_t k = 0; k < nFaps; ++k)
         {
             std::cerr << " FAP" << k + 1 << " " << means[k];
@@ -968,14 +982,24 @@ ModeRelay(const LinkSettings& s,
          " the FGW; one UDP flow of "
       << s.offeredMbps << " Mbit/s from the backhaul to each FAP (the backhaul link is offered "
       << nFaps * s.offeredMbps << " Mbit/s)\n";
-    f << "# each FGW position a fresh simulation (RngSeed=1, RngRun=" << run << "), warm-up "
-      << warmupS << " s, then " << seconds << " 1-s bins; t_start_s = bin start;"
+    if (runs > 1)
+    {
+        f << "# each FGW position run " << runs << " times, each run a fresh simulation (RngSeed=1,"
+          << " RngRun=" << firstRun << ".." << firstRun + runs - 1 << ", column run), warm-up ";
+    }
+    else
+    {
+        f << "# each FGW position a fresh simulation (RngSeed=1, RngRun=" << firstRun
+          << "), warm-up ";
+    }
+    f << warmupS << " s, then " << seconds << " 1-s bins; t_start_s = bin start;"
       << " empty fields: no such FAP\n";
     f << "# snr_*_db: Friis CalcRxPower minus noise_dbm at the receiver of each hop;"
          " fgw_rx_mbps: UDP payload the FGW received from the backhaul (all flows; MacRx of its"
          " backhaul device); fapK_mbps: UDP payload received by FAP K's sink\n";
     f << "fgw_x_m,fgw_y_m,d_backhaul_m,d_fap1_m,d_fap2_m,snr_backhaul_db,snr_fap1_db,snr_fap2_db,"
-         "t_start_s,fgw_rx_mbps,fap1_mbps,fap2_mbps\n";
+         "t_start_s,fgw_rx_mbps,fap1_mbps,fap2_mbps"
+      << (runs > 1 ? ",run\n" : "\n");
     f << body.str();
     std::cerr << "wrote " << out << "\n";
     return 0;
@@ -1705,7 +1729,7 @@ main(int argc, char** argv)
     cmd.AddValue("warmupS", "curve/relay: unmeasured seconds before the measured ones", warmupS);
     cmd.AddValue("seconds", "measured seconds (curve, relay, speed) or total seconds (step)", seconds);
     cmd.AddValue("run", "RngRun (first run for step)", run);
-    cmd.AddValue("runs", "step: number of runs averaged", runs);
+    cmd.AddValue("runs", "step, sweep, replay: number of runs; relay: runs per FGW position", runs);
     cmd.AddValue("atS", "step: time of the step, s", atS);
     cmd.AddValue("binS", "step: bin width, s", binS);
     cmd.AddValue("path", "step: a flown distance t_s:distance_m,... instead of fromM/toM/atS", pathText);
@@ -1777,8 +1801,8 @@ main(int argc, char** argv)
         {
             faps.push_back(ParseXy(fap2));
         }
-        return ModeRelay(s, positions, ParseXy(backhaul), faps, bh, warmupS, seconds, run, out,
-                         cmdline);
+        return ModeRelay(s, positions, ParseXy(backhaul), faps, bh, warmupS, seconds, run,
+                         std::max(1, runs), out, cmdline);
     }
     if (mode == "sweep")
     {

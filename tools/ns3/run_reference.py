@@ -162,6 +162,17 @@ JOBS: tuple[Job, ...] = (
          "--warmupS=2", "--seconds=10"),
         "paper settings: two-FAP relay (Backhaul (0,500), FAPs (1000,1000), (1000,0)), all "
         "16.0206 dBm"),
+    # Issue 18: the FGW at (25, 25) of relay_yans_16dbm_5150_nopd (its FAP hops 1379 m and 975 m
+    # long, in the band where a link can die), run 40 times.
+    Job("relay_yans_16dbm_5150_nopd_fgw25_40runs",
+        ("--mode=relay", "--minRssiDbm=none", "--errorModel=yans", "--fgw=25,25",
+         "--warmupS=2", "--seconds=10", "--runs=40"),
+        "as relay_yans_16dbm_5150_nopd with the FGW at (25,25) only, RngRun 1-40"),
+    Job("relay_yans_16dbm_5150_nopd_band_40runs",
+        ("--mode=relay", "--minRssiDbm=none", "--errorModel=yans", "--fgw=200,500;500,250",
+         "--warmupS=2", "--seconds=10", "--runs=40"),
+        "as relay_yans_16dbm_5150_nopd with the FGW at (200,500) and (500,250) only (FAP hops "
+        "943 m and 901 m), RngRun 1-40"),
     Job("relay_chain_yans_16_20.77dbm_5150_nopd",
         ("--mode=relay", "--minRssiDbm=none", "--errorModel=yans", "--txPowerDbm=20.77",
          "--backhaulTxPowerDbm=16.0206", "--backhaul=0,0", "--fap1=1000,1000", "--fap2=none",
@@ -186,6 +197,19 @@ JOBS: tuple[Job, ...] = (
          "--path=0:1379,10:1379,97.9:500", "--seconds=120", "--binS=1", "--runs=20"),
         "paper settings: 1379 m for 10 s, then flown to 500 m at 10 m/s (does a dead link "
         "come back?), 20 runs"),
+    # Issue 18, the default BlockAckReq rule: curve points in the band where a link can die,
+    # whose one ns-3 run (RngRun 1) says little about the mean, run 40 times at the curve's
+    # settings and timing (warm-up 2 s, then 10 one-second bins); RngRun 1 is the curve's run.
+    *(Job(f"static_{stem}_{d}m_40runs",
+          ("--mode=step", *flags, f"--fromM={d}", f"--toM={d}", "--atS=2", "--seconds=12",
+           "--binS=1", "--runs=40"),
+          f"as curve_{stem} at {d} m only, RngRun 1-40 (does the link die?)")
+      for stem, flags, ds in (
+          ("16dbm_5150_nopd", ("--minRssiDbm=none",), (775, 900, 925, 975, 1000)),
+          ("yans_16dbm_5150_nopd", ("--minRssiDbm=none", "--errorModel=yans"), (900, 950)),
+          ("yans_20.77dbm_5150_nopd", ("--txPowerDbm=20.77", "--minRssiDbm=none",
+                                       "--errorModel=yans"), (1500, 1525, 1550, 1600)))
+      for d in ds),
     _paper_sweep("sweep_yans_16dbm_5150_nopd_20runs", 20,
                  "paper settings: the preliminary sweep as sweep_yans_16dbm_5150_nopd, 20 runs "
                  "(does the FAP link die at its 1379 m start?)"),
