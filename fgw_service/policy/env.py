@@ -70,6 +70,9 @@ class PositioningEnv(gym.Env):
     ## Arguments
     ``config``: a scenario YAML path or a loaded :class:`~fgw_service.config.Scenario`.
     ``random_start``: overrides ``episode.random_start`` (True for training, False to evaluate).
+    ``step_info``: False makes :meth:`step` return an empty ``info`` (training: stable-baselines3
+    copies every step's ``info`` and reads none of it; the observations, rewards and the
+    simulation are the same either way).
 
     ## Version History
     * v0: the paper's three scenarios on JSBSim flight and Minstrel-HT links.
@@ -81,8 +84,10 @@ class PositioningEnv(gym.Env):
         self,
         config: str | Path | Scenario,
         random_start: bool | None = None,
+        step_info: bool = True,
     ) -> None:
         super().__init__()
+        self.step_info = bool(step_info)
         if isinstance(config, Scenario):
             self.scenario = config
         elif isinstance(config, str | Path):
@@ -140,13 +145,15 @@ class PositioningEnv(gym.Env):
         self.world.set_fgw_target(move.setpoint_m)
         result = self.world.advance(s.episode.decision_interval_s)
         self._steps += 1
-        fgw_xy = np.vstack([self._fgw_xy[None, :], result.path_m[:, 0, :2]])
-        flown_m = float(np.linalg.norm(np.diff(fgw_xy, axis=0), axis=1).sum())
-        self._fgw_xy = fgw_xy[-1].copy()
         obs, raw = self._observe(result.positions_m, result.link_throughputs_mbps)
         paper_reward = self._reward(result)
         reward = paper_reward * s.reward.scale
         truncated = self._steps >= self.max_steps
+        if not self.step_info:
+            return obs, reward, False, truncated, {}
+        fgw_xy = np.vstack([self._fgw_xy[None, :], result.path_m[:, 0, :2]])
+        flown_m = float(np.linalg.norm(np.diff(fgw_xy, axis=0), axis=1).sum())
+        self._fgw_xy = fgw_xy[-1].copy()
         info = {
             "raw": raw.as_dict(),
             "time_s": result.time_s,

@@ -53,17 +53,85 @@ class TrainResult(dict):
     """The training summary (also written to ``summary.json``)."""
 
 
-def _make_env(scenario: Scenario, seed: int):
+def _make_env(scenario: Scenario, seed: int, step_info: bool = False):
+    """One training env worker. Without ``step_info`` (the default) each step's ``info`` is
+    empty but for the episode statistics at an episode's end: SB3 deep-copies every step's
+    ``info`` (~70 objects for the env's full one) and training reads none of it."""
+
     def _init():
         from gymnasium.wrappers import RecordEpisodeStatistics
 
         from fgw_service.policy.env import PositioningEnv
 
-        env = RecordEpisodeStatistics(PositioningEnv(scenario, random_start=True))
+        env = RecordEpisodeStatistics(
+            PositioningEnv(scenario, random_start=True, step_info=step_info)
+        )
         env.reset(seed=seed)
         return env
 
     return _init
+
+
+_DQN_CLASS = None
+
+
+def dqn_class():
+    """stable-baselines3's ``DQN`` with a shorter path from a batch of observations to its
+    epsilon-greedy actions, the one training calls every step: the same random draws
+    (``np.random.rand()``, then the action space's sampler) and the same Q-network forward pass
+    and argmax, without SB3's per-call checks, observation conversion and the switch of every
+    module to evaluation mode and back (an MLP of linear layers and ReLUs computes the same in
+    either mode). Anything else (a single observation, a recurrent state) takes SB3's own path.
+    Training with it makes the same weights, bit for bit (``tests/policy/test_train_fast.py``);
+    its models save and load as SB3's ``DQN``."""
+    global _DQN_CLASS
+    if _DQN_CLASS is None:
+        import numpy as np
+        import torch as th
+        from stable_baselines3 import DQN
+
+        class FastDQN(DQN):
+            def predict(self, observation, state=None, episode_start=None, deterministic=False):
+                if (
+                    state is not None
+                    or not isinstance(observation, np.ndarray)
+                    or observation.dtype != np.float32
+                    or observation.shape[1:] != self.observation_space.shape
+                ):
+                    return super().predict(observation, state, episode_start, deterministic)
+                if not deterministic and np.random.rand() < self.exploration_rate:
+                    return np.array([self.action_space.sample() for _ in observation]), None
+                with th.no_grad():
+                    q = self.q_net(th.as_tensor(observation))
+                return q.argmax(dim=1).reshape(-1).numpy(), None
+
+        _DQN_CLASS = FastDQN
+    return _DQN_CLASS
+
+
+def _new_model(cls, venv, dqn, seed: int, tensorboard_log: str | None):
+    """A new ``cls`` (SB3's DQN or :func:`dqn_class`) with every hyperparameter from ``dqn``."""
+    return cls(
+        "MlpPolicy",
+        venv,
+        learning_rate=dqn.learning_rate,
+        buffer_size=dqn.buffer_size,
+        learning_starts=dqn.learning_starts,
+        batch_size=dqn.batch_size,
+        gamma=dqn.gamma,
+        train_freq=dqn.train_freq,
+        gradient_steps=dqn.gradient_steps,
+        target_update_interval=dqn.target_update_interval,
+        exploration_fraction=dqn.exploration_fraction,
+        exploration_initial_eps=dqn.exploration_initial_eps,
+        exploration_final_eps=dqn.exploration_final_eps,
+        n_steps=dqn.n_steps,
+        policy_kwargs={"net_arch": list(dqn.net_arch)},
+        tensorboard_log=tensorboard_log,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
 
 
 def latest_checkpoint(out_dir: str | Path) -> tuple[int, Path] | None:
@@ -93,7 +161,6 @@ def train(
 ) -> TrainResult:
     """Train a DQN policy on ``scenario``; see the module docstring for what DIR receives."""
     import torch
-    from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -123,32 +190,12 @@ def train(
     dqn = t.dqn
     latest = _latest_checkpoint(ckpt_dir) if resume else None
     if latest is not None:
-        model = _load_dqn(latest[1], env=venv)
+        model = _load_dqn(latest[1], env=venv, cls=dqn_class())
         buffer = ckpt_dir / "replay_buffer.pkl"
         if buffer.exists():
             model.load_replay_buffer(buffer)
     else:
-        model = DQN(
-            "MlpPolicy",
-            venv,
-            learning_rate=dqn.learning_rate,
-            buffer_size=dqn.buffer_size,
-            learning_starts=dqn.learning_starts,
-            batch_size=dqn.batch_size,
-            gamma=dqn.gamma,
-            train_freq=dqn.train_freq,
-            gradient_steps=dqn.gradient_steps,
-            target_update_interval=dqn.target_update_interval,
-            exploration_fraction=dqn.exploration_fraction,
-            exploration_initial_eps=dqn.exploration_initial_eps,
-            exploration_final_eps=dqn.exploration_final_eps,
-            n_steps=dqn.n_steps,
-            policy_kwargs={"net_arch": list(dqn.net_arch)},
-            tensorboard_log=str(out / "tb"),
-            seed=seed,
-            device="cpu",
-            verbose=0,
-        )
+        model = _new_model(dqn_class(), venv, dqn, seed, str(out / "tb"))
 
     episode_rewards: list[float] = []
     validation_file = ckpt_dir / "validation.json"
@@ -261,14 +308,15 @@ def _versions() -> dict[str, Any]:
     }
 
 
-def _load_dqn(path: str | Path, env=None):
-    """``DQN.load`` on the CPU. A model saved with n-step returns carries its NStepReplayBuffer,
-    and SB3 warns on load that ``n_steps`` is "ignored": the saved buffer settings keep it."""
+def _load_dqn(path: str | Path, env=None, cls=None):
+    """``DQN.load`` (or ``cls.load``) on the CPU. A model saved with n-step returns carries its
+    NStepReplayBuffer, and SB3 warns on load that ``n_steps`` is "ignored": the saved buffer
+    settings keep it."""
     from stable_baselines3 import DQN
 
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
-        return DQN.load(path, env=env, device="cpu")
+        return (cls or DQN).load(path, env=env, device="cpu")
 
 
 def check_policy_fits(model, scenario: Scenario, name: str = "policy") -> None:
