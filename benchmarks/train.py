@@ -3,7 +3,8 @@
 Trains a scenario's recipe (its ``training`` block: DQN settings, env workers, seed) for
 ``--steps`` steps with the package's :func:`~fgw_service.policy.train.train`, as the ``train``
 command does, and prints steps per wall-second and per CPU-second (this process and its env
-workers), and a digest of the trained weights. With ``--baseline REV`` the same training runs
+workers; numba's compilation and the imports are done before the clock starts), and a digest
+of the trained weights. With ``--baseline REV`` the same training runs
 first on revision REV's package, in the same run, and the speed-ups are printed beside, with
 whether both trained the same weights (they must, for a change that only makes training
 faster).
@@ -32,6 +33,7 @@ import stable_baselines3  # noqa: E402,F401  (imported before the clock starts)
 import torch  # noqa: E402,F401
 
 from fgw_service.config import load_scenario  # noqa: E402
+from fgw_service.policy.env import PositioningEnv  # noqa: E402
 from fgw_service.policy.train import load_policy, train  # noqa: E402
 
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "asymmetric_rate_aware.yaml"
@@ -45,6 +47,10 @@ def _cpu_s() -> float:
 
 def measure(config: Path, steps: int) -> dict:
     scenario = load_scenario(config)
+    warm = PositioningEnv(scenario)  # numba's compilation (or cache load) before the clock
+    warm.reset(seed=0)
+    for _ in range(3):
+        warm.step(0)
     with tempfile.TemporaryDirectory() as out:
         started, cpu0 = time.perf_counter(), _cpu_s()
         summary = train(scenario, out, timesteps=steps, progress=False, command=["benchmark"])

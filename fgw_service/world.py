@@ -170,27 +170,37 @@ class World:
         clock at 0, and fresh links whose rate managers know nothing yet."""
         s = self.scenario
         rng = np.random.default_rng(seed)
-        # Fresh JSBSim models every episode (2-3 ms each, against an episode's 0.3-1 s): the
-        # same seed gives the same bytes whatever ran before, by construction.
-        self.vehicles = []
-        for node in self.uavs:
+        # The first reset makes the JSBSim models; later ones put the same vehicles back at
+        # their starts (Multirotor.reset: 0.7 ms against 2-3 ms for a new model), which flies
+        # bit for bit as a new vehicle with the same seed, whatever flew before
+        # (tests/test_world.py pins it on every paper scenario, in wind and turbulence too).
+        reuse = len(self.vehicles) == len(self.uavs)
+        vehicles = []
+        for i, node in enumerate(self.uavs):
             start = s.position3_m(node)
             if node is self.topology.fgw and fgw_start_m is not None:
                 start = (float(fgw_start_m[0]), float(fgw_start_m[1]), start[2])
-            vehicle = Multirotor(
-                name=node.name,
-                start_m=start,
-                limits=self._limits,
-                airborne=airborne,
-                venue=Venue.from_settings(s.venue),
-                out_of_venue=s.flight.out_of_venue,
-                wind=s.flight.wind,
-                seed=int(rng.integers(2**31)),
-                home=self.home,
-            )
+            vehicle_seed = int(rng.integers(2**31))
+            if reuse:
+                vehicle = self.vehicles[i]
+                vehicle.limits = self._limits
+                vehicle.reset(start_m=start, airborne=airborne, seed=vehicle_seed, heading_deg=0.0)
+            else:
+                vehicle = Multirotor(
+                    name=node.name,
+                    start_m=start,
+                    limits=self._limits,
+                    airborne=airborne,
+                    venue=Venue.from_settings(s.venue),
+                    out_of_venue=s.flight.out_of_venue,
+                    wind=s.flight.wind,
+                    seed=vehicle_seed,
+                    home=self.home,
+                )
             if node.waypoints and airborne:
                 vehicle.follow([Waypoint(w.t_s, s.point3_m(w.position_m)) for w in node.waypoints])
-            self.vehicles.append(vehicle)
+            vehicles.append(vehicle)
+        self.vehicles = vehicles
         self.fleet = Fleet(self.vehicles)
         self.links = [
             make_link(self.topology, i, int(rng.integers(2**31)))

@@ -83,3 +83,49 @@ def test_the_sitl_tick_must_divide_the_sample_interval() -> None:
     world = World(make(1), airborne=False)
     with pytest.raises(ValueError, match="must divide 0.1 s"):
         SitlWorld(world, step_s=0.03)
+
+
+def _fly(world: World, seconds: int, setpoints: np.random.Generator):
+    """Random 25 m setpoints, one a second: the sampled path and every link's throughputs."""
+    paths, mbps = [], []
+    for _ in range(seconds):
+        x, y = world.fgw.position_m()[:2]
+        dx, dy = setpoints.choice([-25.0, 0.0, 25.0], size=2)
+        world.set_fgw_target((min(max(x + dx, 0.0), 1000.0), min(max(y + dy, 0.0), 1000.0)))
+        step = world.advance(1.0)
+        paths.append(step.path_m)
+        mbps.append(step.link_throughputs_mbps)
+    return np.array(paths), np.array(mbps)
+
+
+@pytest.mark.parametrize(
+    ("name", "wind"),
+    [
+        ("asymmetric", None),
+        ("moving_fap", None),  # waypoints
+        ("two_faps", {"speed_mps": 6.0, "from_deg": 30.0, "turbulence": "moderate"}),
+    ],
+)
+def test_a_reset_world_flies_as_a_new_one(name: str, wind: dict | None) -> None:
+    """World.reset re-uses its vehicles: after an episode flown elsewhere, a reset world flies
+    bit for bit as a new world with the same seed and start, links included."""
+    import yaml
+
+    from fgw_service.config import parse_scenario
+    from tests.conftest import CONFIGS
+
+    data = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text(encoding="utf-8"))
+    if wind is not None:
+        data.setdefault("flight", {})["wind"] = wind
+    s = parse_scenario(data, source=f"{name}.yaml")
+    assert s.flight.wind.enabled == (wind is not None)
+    used = World(s, seed=11, fgw_start_m=(900.0, 100.0))
+    _fly(used, 25, np.random.default_rng(1))
+    first = used.vehicles
+    used.reset(seed=4, fgw_start_m=(300.0, 600.0))
+    assert used.vehicles == first and used.time_s == 0.0
+    fresh = World(s, seed=4, fgw_start_m=(300.0, 600.0))
+    got = _fly(used, 12, np.random.default_rng(2))
+    want = _fly(fresh, 12, np.random.default_rng(2))
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    assert np.ptp(got[0][:, :, 0, :2]) > 20.0  # the FGW did fly
