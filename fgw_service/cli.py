@@ -25,7 +25,13 @@ from fgw_service.cliargs import (
     positive_int,
     remove_made,
 )
-from fgw_service.config import ConfigError, Scenario, load_scenario
+from fgw_service.config import (
+    ConfigError,
+    Scenario,
+    is_general_config,
+    load_general_config,
+    load_scenario,
+)
 from fgw_service.jobs import JobsFailed
 
 PROG = "fgw-service"
@@ -60,6 +66,18 @@ def describe_scenario(scenario: Scenario) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    if is_general_config(args.config):
+        config = load_general_config(args.config)
+        if args.format == "json":
+            print(json.dumps(config.model_dump(mode="json"), indent=2))
+        else:
+            g = config.general
+            print(f"general policy training configuration {config.name!r}: scenarios drawn with "
+                  f"seed {g.scenario_seed} ({g.paper_share:.0%} the paper's), validation on "
+                  f"{g.validation_count} drawn with seed {g.validation_seed}; "
+                  f"{config.training.timesteps} timesteps")
+            print(f"{args.config}: valid")
+        return 0
     scenario = load_scenario(args.config)
     if args.format == "json":
         print(json.dumps(scenario.model_dump(mode="json"), indent=2))
@@ -90,7 +108,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.workers != 1 or args.ray:
         raise UsageError(f"{'--ray' if args.ray else '--workers'}: trains seeds in parallel; "
                          "give --seeds LIST")
-    scenario = load_scenario(args.config)
+    scenario = _training_config(args.config)
     if args.resume:
         latest = latest_checkpoint(args.out)
         if latest is None:
@@ -119,12 +137,18 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _training_config(path: str):
+    """What ``train`` trains on: a scenario, or a general policy's configuration (a YAML with
+    a top-level ``general`` block, such as configs/general.yaml)."""
+    return load_general_config(path) if is_general_config(path) else load_scenario(path)
+
+
 def _train_seeds(args: argparse.Namespace) -> int:
     from fgw_service.policy.seeds import train_seeds
 
     if args.seed is not None:
         raise UsageError("--seed: give either --seed N or --seeds LIST, not both")
-    scenario = load_scenario(args.config)
+    scenario = _training_config(args.config)
     command = [PROG, *args.argv] if args.command_line is None else args.command_line
     out = Path(args.out)
 

@@ -67,7 +67,11 @@ __all__ = [
     "DQNSettings",
     "ValidationSettings",
     "TrainingSettings",
+    "GeneralSettings",
+    "GeneralConfig",
     "Scenario",
+    "is_general_config",
+    "load_general_config",
     "load_scenario",
     "parse_scenario",
 ]
@@ -295,6 +299,39 @@ class TrainingSettings(_Strict):
     # null: model.zip is the final state (the paper's configs); a block: the best validated
     # checkpoint (ValidationSettings)
     validation: ValidationSettings | None = None
+
+
+class GeneralSettings(_Strict):
+    """What a general policy trains on (``fgw_service.policy.general``; docs/policy.md, "The
+    general policy"): scenarios drawn from the generator with ``scenario_seed`` (each env
+    worker its own stream), with probability ``paper_share`` one of the paper's three; each
+    episode ``length_s`` long (null: the scenario's steady-state horizon). Model selection flies
+    ``validation_count`` scenarios drawn with ``validation_seed``. Neither seed may be the
+    held-out suite's (checked when training starts)."""
+
+    scenario_seed: Annotated[int, Field(ge=0)] = 1
+    paper_share: Annotated[float, Field(ge=0, le=1)] = 0.25
+    length_s: Annotated[float, Field(gt=0, le=3600)] | None = None
+    validation_seed: Annotated[int, Field(ge=0)] = 4242
+    validation_count: Annotated[int, Field(ge=1, le=100)] = 6
+
+    @model_validator(mode="after")
+    def _seeds_apart(self) -> GeneralSettings:
+        if self.scenario_seed == self.validation_seed:
+            raise ValueError(
+                f"general.validation_seed ({self.validation_seed}) must differ from "
+                "general.scenario_seed: validation scenarios apart from the training ones"
+            )
+        return self
+
+
+class GeneralConfig(_Strict):
+    """A general policy's training configuration: a ``general`` block instead of a scenario."""
+
+    name: Annotated[str, Field(min_length=1)] = "general"
+    description: str = ""
+    general: GeneralSettings = GeneralSettings()
+    training: TrainingSettings = TrainingSettings()
 
 
 class IfaceLinkSettings(_Strict):
@@ -560,10 +597,14 @@ def _first_few(items: list[str], what: str) -> str:
     return shown + (f" and {rest} more {what}" if rest > 0 else "")
 
 
-def _summarize(errors: list[Mapping[str, Any]], data: Mapping[str, Any]) -> str:
+def _summarize(
+    errors: list[Mapping[str, Any]],
+    data: Mapping[str, Any],
+    required: tuple[str, ...] = ("name", "nodes", "links"),
+) -> str:
     """The problems of a validation in one line: the unknown keys named together (the first
-    few, the rest counted), other problems each, and a file that is no scenario at all said so
-    first; never the file's contents."""
+    few, the rest counted), other problems each, and a file that is no scenario at all (none of
+    ``required``) said so first; never the file's contents."""
     unknown = [
         _key_path(e["loc"]) for e in errors
         if e["type"] in ("extra_forbidden", "unexpected_keyword_argument")
@@ -572,8 +613,7 @@ def _summarize(errors: list[Mapping[str, Any]], data: Mapping[str, Any]) -> str:
         _describe(e) for e in errors
         if e["type"] not in ("extra_forbidden", "unexpected_keyword_argument")
     ]
-    required = ("name", "nodes", "links")
-    if not any(k in data for k in required):
+    if required and not any(k in data for k in required):
         keys = _first_few([str(k) for k in data], "keys")
         return (
             f"not a scenario: none of its required keys {', '.join(required)} "
@@ -605,9 +645,8 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         raise ConfigError(f"{source}: {_summarize(exc.errors(), data)}") from None
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Load and validate a scenario YAML file; :class:`ConfigError` names file, key and problem."""
-    path = Path(path)
+def _read_yaml(path: Path) -> Any:
+    """A YAML file's content; :class:`ConfigError` naming the file (and line) when unreadable."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -617,12 +656,38 @@ def load_scenario(path: str | Path) -> Scenario:
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: cannot read: {exc}") from None
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ConfigError(f"{path}: {where}invalid YAML: {problem}") from None
+
+
+def is_general_config(path: str | Path) -> bool:
+    """Whether a YAML file is a general policy's training configuration (it has a top-level
+    ``general`` block) rather than a scenario."""
+    data = _read_yaml(Path(path))
+    return isinstance(data, Mapping) and "general" in data
+
+
+def load_general_config(path: str | Path) -> GeneralConfig:
+    """Load and validate a general policy's training configuration (:class:`GeneralConfig`);
+    :class:`ConfigError` names file, key and problem."""
+    data = _read_yaml(Path(path))
+    if not isinstance(data, Mapping):
+        kind = "an empty file" if data is None else f"a {type(data).__name__}"
+        raise ConfigError(f"{path}: expected a mapping with a general block, got {kind}")
+    try:
+        return GeneralConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{path}: {_summarize(exc.errors(), data, required=())}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario YAML file; :class:`ConfigError` names file, key and problem."""
+    path = Path(path)
+    data = _read_yaml(path)
     scenario = parse_scenario(data, source=str(path))
     # a relative key file is relative to the config file, for the daemon and the SITL alike
     key_file = scenario.service.signing_key_file

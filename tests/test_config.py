@@ -6,7 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from fgw_service.config import ConfigError, Role, load_scenario, parse_scenario
+from fgw_service.config import (
+    ConfigError,
+    Role,
+    is_general_config,
+    load_general_config,
+    load_scenario,
+    parse_scenario,
+)
 from tests.conftest import CONFIGS
 
 MINIMAL = """\
@@ -26,6 +33,9 @@ def test_every_shipped_config_loads() -> None:
     paths = sorted(CONFIGS.glob("*.yaml"))
     assert paths, "configs/ holds no scenario"
     for path in paths:
+        if is_general_config(path):  # a general policy's training configuration
+            assert load_general_config(path).training.timesteps > 0
+            continue
         scenario = load_scenario(path)
         assert scenario.fgw.role is Role.FGW
 

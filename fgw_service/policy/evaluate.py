@@ -253,7 +253,12 @@ def _controllers(
     out: dict[str, Callable[[], Controller]] = {}
     for name in names:
         if name == "policy":
-            out[name] = lambda: policy_controller(model)
+            from fgw_service.policy.general import general_controller, is_general_model
+
+            if is_general_model(model):  # one policy for any scenario: its own observation
+                out[name] = lambda: general_controller(flown_scenario, model)
+            else:
+                out[name] = lambda: policy_controller(model)
         elif name == "relock":
             from fgw_service.policy.relock import SettledPrior, relock_controller
 

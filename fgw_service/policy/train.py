@@ -35,7 +35,7 @@ import yaml
 
 from fgw_service import __version__
 from fgw_service.atomic import atomic_save, atomic_write_text
-from fgw_service.config import Scenario
+from fgw_service.config import GeneralConfig, Scenario
 
 __all__ = [
     "TrainResult",
@@ -44,6 +44,8 @@ __all__ = [
     "load_policy",
     "train",
     "validate",
+    "validate_general",
+    "validation_scenarios",
 ]
 
 _CHECKPOINT = re.compile(r"^step_(\d+)\.zip$")
@@ -53,13 +55,20 @@ class TrainResult(dict):
     """The training summary (also written to ``summary.json``)."""
 
 
-def _make_env(scenario: Scenario, seed: int):
+def _make_env(config: Scenario | GeneralConfig, seed: int):
     def _init():
         from gymnasium.wrappers import RecordEpisodeStatistics
 
-        from fgw_service.policy.env import PositioningEnv
+        if isinstance(config, GeneralConfig):
+            from fgw_service.policy.general import GeneralEnv
 
-        env = RecordEpisodeStatistics(PositioningEnv(scenario, random_start=True))
+            g = config.general
+            inner = GeneralEnv(g.scenario_seed, g.paper_share, g.length_s)
+        else:
+            from fgw_service.policy.env import PositioningEnv
+
+            inner = PositioningEnv(config, random_start=True)
+        env = RecordEpisodeStatistics(inner)
         env.reset(seed=seed)
         return env
 
@@ -82,7 +91,7 @@ def _latest_checkpoint(directory: Path) -> tuple[int, Path] | None:
 
 
 def train(
-    scenario: Scenario,
+    scenario: Scenario | GeneralConfig,
     out_dir: str | Path,
     timesteps: int | None = None,
     seed: int | None = None,
@@ -91,7 +100,8 @@ def train(
     progress: bool = True,
     command: Sequence[str] | None = None,
 ) -> TrainResult:
-    """Train a DQN policy on ``scenario``; see the module docstring for what DIR receives."""
+    """Train a DQN policy on ``scenario`` (or, given a :class:`~fgw_service.config.GeneralConfig`,
+    the general policy on drawn scenarios); see the module docstring for what DIR receives."""
     import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
@@ -231,9 +241,12 @@ def train(
     return summary
 
 
-def validate(scenario: Scenario, model, settings) -> dict[str, Any]:
+def validate(scenario: Scenario | GeneralConfig, model, settings) -> dict[str, Any]:
     """Fly ``model``'s greedy policy from the fixed start on the validation seeds: the mean,
-    and each episode's, last-20 s minimum throughput over the balanced nodes (Mbit/s)."""
+    and each episode's, last-20 s minimum throughput over the balanced nodes (Mbit/s); for a
+    general policy's configuration, :func:`validate_general`."""
+    if isinstance(scenario, GeneralConfig):
+        return validate_general(scenario, model, settings)
     from fgw_service.policy.episode import policy_controller, run_episode
 
     seeds = range(settings.first_seed, settings.first_seed + settings.episodes)
@@ -244,6 +257,54 @@ def validate(scenario: Scenario, model, settings) -> dict[str, Any]:
     return {
         "mean_last20s_min_mbps": round(sum(values) / len(values), 4),
         "last20s_min_mbps": [round(v, 4) for v in values],
+    }
+
+
+def validation_scenarios(config: GeneralConfig) -> list[Scenario]:
+    """The general policy's validation scenarios: ``general.validation_count`` drawn with
+    ``general.validation_seed`` (ValueError when that is the held-out suite's seed)."""
+    import numpy as np
+
+    from fgw_service.config import parse_scenario
+    from fgw_service.policy.scenarios import draw_scenario, training_seed_ok
+
+    g = config.general
+    if not training_seed_ok(g.validation_seed):
+        raise ValueError(
+            f"general.validation_seed {g.validation_seed} is the held-out suite's: never select "
+            "a model on it"
+        )
+    rng = np.random.default_rng(g.validation_seed)
+    out = []
+    for k in range(g.validation_count):
+        data = draw_scenario(rng, f"validation-{g.validation_seed}-{k:03d}")
+        out.append(parse_scenario(data, source=data["name"]))
+    return out
+
+
+def validate_general(config: GeneralConfig, model, settings) -> dict[str, Any]:
+    """Fly the general ``model``'s greedy policy on the validation scenarios
+    (:func:`validation_scenarios`), each at its steady-state horizon (or ``general.length_s``)
+    on the validation seeds: the mean, and each scenario's, last-20 s minimum throughput over
+    the balanced nodes (Mbit/s)."""
+    from fgw_service.policy.episode import run_episode
+    from fgw_service.policy.general import as_general, general_controller
+
+    seeds = range(settings.first_seed, settings.first_seed + settings.episodes)
+    per_scenario = {}
+    for scenario in validation_scenarios(config):
+        flown = as_general(scenario, config.general.length_s)
+        values = [
+            run_episode(flown, general_controller(flown, model), seed)[
+                "last20s_min_throughput_mbps"
+            ]
+            for seed in seeds
+        ]
+        per_scenario[scenario.name] = round(sum(values) / len(values), 4)
+    values = list(per_scenario.values())
+    return {
+        "mean_last20s_min_mbps": round(sum(values) / len(values), 4),
+        "last20s_min_mbps": per_scenario,
     }
 
 

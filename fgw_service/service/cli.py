@@ -35,8 +35,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         flying = "controller relock (closed loop, no policy)"
     else:
         policy_path = args.policy or shipped_policy(scenario.name)
+        from fgw_service.policy.general import is_general_model, pilot_for
+
         policy = load_policy(policy_path, scenario)
-        flying = f"policy {policy_path}"
+        general = " (general)" if is_general_model(policy) else ""
+        policy = pilot_for(policy, scenario)
+        flying = f"policy {policy_path}{general}"
     print(
         f"fgw-service run: scenario {scenario.name}, {flying}, "
         f"vehicles {', '.join(endpoints)}; record in {Path(args.log) / 'flight.jsonl'}",

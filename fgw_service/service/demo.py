@@ -150,7 +150,9 @@ def run_demo(
     path = scenario_path(name)
     scenario: Scenario = load_scenario(path)
     policy_file = Path(policy_path) if policy_path is not None else shipped_policy(scenario.name)
-    policy = load_policy(policy_file)
+    from fgw_service.policy.general import pilot_for
+
+    policy = pilot_for(load_policy(policy_file, scenario), scenario)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / RECORD_NAME).unlink(missing_ok=True)

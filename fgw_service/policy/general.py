@@ -1,0 +1,392 @@
+"""One policy for any scenario: an observation that does not depend on the topology, and an env
+that draws its episodes from the scenario generator.
+
+A per-scenario policy sees its venue's coordinates and a vector laid out for its own FAP count,
+so it cannot fly anywhere else. The general observation describes what an FGW knows in its own
+terms, whatever the topology:
+
+* where it is: its distance to the venue's four edges over :data:`LENGTH_SCALE_M` (a fixed
+  physical scale, so 100 m means the same in every venue) and the setpoint's lead;
+* the traffic: relayed or per-link, and how many FAPs;
+* per peer, in fixed slots (the Backhaul, then up to :data:`MAX_FAPS` FAPs in the scenario's
+  order; an absent FAP's slot is all zeros with ``present = 0``): the peer's offset and distance,
+  the link's SNR at that distance (the FGW knows the powers), **the level a fresh link settles at
+  there** (the prior that tells a link locked a rate low from a far one; :class:`SnrPrior`),
+  the link's measured throughput over the last interval, the peer's flow (its end-to-end
+  throughput when relayed) and, for a FAP still flying its plan, the time left to its arrival.
+
+Layout: :data:`GLOBAL_NAMES`, then :data:`PEER_NAMES` for each of the ``1 + MAX_FAPS`` slots
+(:data:`SIZE` values, bounded to [:data:`LOW`, :data:`HIGH`]). The actions are the paper's five.
+
+:class:`GeneralEnv` trains on it: each episode a scenario drawn from
+:data:`~fgw_service.policy.scenarios.DISTRIBUTION` (never with the held-out suite's seed), or
+with probability ``paper_share`` one of the paper's three, run to its steady-state horizon with
+the evaluation's objective as the reward (the throughput balance over the balanced nodes).
+:func:`general_controller` flies a policy trained on it in any scenario, as an evaluation
+controller.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from fgw_service.config import Scenario, load_scenario, parse_scenario
+from fgw_service.policy.actions import Action
+from fgw_service.policy.rewards import balance_reward
+from fgw_service.topology import Topology, TopologyLink
+from fgw_service.world import link_snr_db
+
+__all__ = [
+    "GLOBAL_NAMES",
+    "HIGH",
+    "LOW",
+    "MAX_FAPS",
+    "PEER_NAMES",
+    "SIZE",
+    "GeneralEnv",
+    "GeneralObservation",
+    "GeneralPilot",
+    "SnrPrior",
+    "general_controller",
+    "is_general_model",
+    "pilot_for",
+]
+
+#: the most FAPs a general policy's observation has slots for (the generator draws 1-3)
+MAX_FAPS = 3
+#: lengths are divided by this, the same in every venue
+LENGTH_SCALE_M = 1000.0
+#: throughputs are divided by this (the paper's offered load per flow)
+THROUGHPUT_SCALE_MBPS = 70.0
+SNR_SCALE_DB = 40.0
+#: a flying FAP's time left to its arrival is divided by this
+FLYING_SCALE_S = 60.0
+LOW, HIGH = -3.0, 3.0
+#: the reward per Mbit/s: the paper's balance ``sum - 2 (max - min)`` over the balanced nodes,
+#: times 2 / their count (so a scenario with more FAPs does not earn more per second), times this
+REWARD_SCALE = 0.1
+
+GLOBAL_NAMES = ("west", "south", "east", "north", "lead_x", "lead_y", "relayed", "fap_count")
+PEER_NAMES = ("present", "dx", "dy", "distance", "snr", "settled", "measured", "flow", "flying")
+SIZE = len(GLOBAL_NAMES) + (1 + MAX_FAPS) * len(PEER_NAMES)
+
+
+class SnrPrior:
+    """The level a fresh link settles at, as a function of its SNR.
+
+    One measured curve serves every link whose radio differs only in its powers and gains
+    (without a preamble-detection floor the radio model depends on them only through the SNR):
+    the settled curve (:func:`~fgw_service.policy.oracle.settled_curve`, the mean over two seeds)
+    out to 3 km, mapped to the SNR at each distance, made non-decreasing in SNR (a fresh link's
+    own lock-ins at band edges are draws, not the level it can reach). Measured once per process
+    and radio (about 2 s each), then cached.
+    """
+
+    _cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    SEEDS = (0, 1)
+    MAX_DISTANCE_M = 3000.0
+
+    @staticmethod
+    def _key(link: TopologyLink) -> str:
+        settings = link.settings.model_dump(mode="json", exclude={"source", "sink"})
+        if settings.get("min_rssi_dbm") is None:  # only the SNR matters: powers out of the key
+            for name in ("tx_power_dbm", "tx_gain_dbi", "rx_gain_dbi"):
+                settings.pop(name, None)
+        settings["link_offered_load_mbps"] = link.offered_load_mbps
+        return json.dumps(settings, sort_keys=True)
+
+    @classmethod
+    def curve(cls, topology: Topology, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """(SNR dB increasing, settled Mbit/s) for the topology's link ``index``."""
+        from fgw_service.policy.oracle import settled_curve
+
+        link = topology.links[index]
+        key = cls._key(link)
+        if key not in cls._cache:
+            runs = [
+                settled_curve(topology, index, cls.MAX_DISTANCE_M, seed=17 * k)
+                for k in cls.SEEDS
+            ]
+            distances = runs[0][0]
+            level = np.mean([t for _d, t in runs], axis=0)
+            snr = np.asarray(link_snr_db(link.settings, distances), dtype=float)
+            order = np.argsort(snr)
+            cls._cache[key] = (snr[order], np.maximum.accumulate(level[order]))
+        return cls._cache[key]
+
+    def __init__(self, topology: Topology) -> None:
+        self.topology = topology
+        self.curves = [self.curve(topology, i) for i in range(len(topology.links))]
+
+    def snr_db(self, link: int, distance_m):
+        """The link's SNR (dB) at ``distance_m``."""
+        return link_snr_db(self.topology.links[link].settings, distance_m)
+
+    def level(self, link: int, distance_m):
+        """The level (Mbit/s) a fresh link settles at ``distance_m``."""
+        snr, level = self.curves[link]
+        return np.interp(self.snr_db(link, distance_m), snr, level)
+
+
+class GeneralObservation:
+    """Builds the general observation (module docstring) for one scenario.
+
+    Raises ValueError naming the scenario when it has more than :data:`MAX_FAPS` FAPs.
+    """
+
+    size = SIZE
+
+    def __init__(self, scenario: Scenario, prior: SnrPrior | None = None) -> None:
+        topo = Topology.from_scenario(scenario)
+        if len(topo.faps) > MAX_FAPS:
+            raise ValueError(
+                f"scenario {scenario.name!r}: {len(topo.faps)} FAPs; the general policy has "
+                f"slots for at most {MAX_FAPS}"
+            )
+        self.scenario = scenario
+        self.topology = topo
+        self.prior = prior if prior is not None else SnrPrior(topo)
+        self.lead_m = scenario.episode.max_lead_m or 2 * scenario.episode.step_m
+        self.arrival_s = {
+            f.name: max((w.t_s for w in f.waypoints), default=0.0) for f in topo.faps
+        }
+
+    @staticmethod
+    def names() -> list[str]:
+        """A name for each entry of the vector, in order."""
+        slots = ["backhaul"] + [f"fap{k + 1}" for k in range(MAX_FAPS)]
+        return list(GLOBAL_NAMES) + [f"{s}_{n}" for s in slots for n in PEER_NAMES]
+
+    def vector(
+        self,
+        time_s: float,
+        positions_m: Mapping[str, Sequence[float]],
+        setpoint_m: Sequence[float],
+        link_mbps: Sequence[float] | None,
+    ) -> np.ndarray:
+        """The observation at ``time_s`` from every node's position, the FGW's setpoint and
+        each link's throughput over the last interval (None before the first interval)."""
+        topo, s, L = self.topology, self.scenario, LENGTH_SCALE_M
+        fgw = np.asarray(positions_m[topo.fgw.name][:2], dtype=float)
+        setpoint = np.asarray(setpoint_m[:2], dtype=float)
+        out = np.zeros(SIZE, dtype=np.float64)
+        out[:8] = (
+            fgw[0] / L,
+            fgw[1] / L,
+            (s.venue.width_m - fgw[0]) / L,
+            (s.venue.height_m - fgw[1]) / L,
+            (setpoint[0] - fgw[0]) / self.lead_m,
+            (setpoint[1] - fgw[1]) / self.lead_m,
+            1.0 if topo.relayed else 0.0,
+            len(topo.faps) / MAX_FAPS,
+        )
+        measured = None if link_mbps is None else [float(v) for v in link_mbps]
+        flows = None
+        if measured is not None:
+            flows = dict(zip(topo.balanced_nodes, topo.flow_throughputs_mbps(measured),
+                             strict=True))
+        peers = [(topo.backhaul.name, topo.backhaul_link)]
+        peers += list(zip((f.name for f in topo.faps), topo.fap_links, strict=True))
+        width = len(PEER_NAMES)
+        for slot, (name, link) in enumerate(peers):
+            offset = np.asarray(positions_m[name][:2], dtype=float) - fgw
+            d = float(np.hypot(*offset))
+            base = len(GLOBAL_NAMES) + slot * width
+            link_t = 0.0 if measured is None else measured[link]
+            flow = 0.0  # the peer's flow: the FAP's end to end; the Backhaul's, what it sends
+            if flows is not None:
+                if name != topo.backhaul.name:
+                    flow = flows[name]
+                else:
+                    flow = sum(flows.values()) if topo.relayed else flows[topo.fgw.name]
+            flying = max(0.0, self.arrival_s.get(name, 0.0) - time_s) / FLYING_SCALE_S
+            out[base:base + width] = (
+                1.0,
+                offset[0] / L,
+                offset[1] / L,
+                d / L,
+                float(self.prior.snr_db(link, d)) / SNR_SCALE_DB,
+                float(self.prior.level(link, d)) / THROUGHPUT_SCALE_MBPS,
+                link_t / THROUGHPUT_SCALE_MBPS,
+                flow / THROUGHPUT_SCALE_MBPS,
+                flying,
+            )
+        return np.clip(out, LOW, HIGH).astype(np.float32)
+
+    def from_info(self, info: Mapping[str, Any]) -> np.ndarray:
+        """The observation from an env step's (or reset's) ``info``."""
+        return self.vector(
+            float(info.get("time_s", 0.0)),
+            info["positions_m"],
+            info["setpoint_m"],
+            info.get("link_throughputs_mbps"),
+        )
+
+
+def as_general(scenario: Scenario, length_s: float | None = None) -> Scenario:
+    """The scenario as a general episode: the evaluation's objective as the reward (the
+    throughput balance, weight 2, 0.1 per Mbit/s) and, by default, its steady-state length."""
+    length = scenario.steady_state_s if length_s is None else float(length_s)
+    data = scenario.model_dump(mode="json")
+    data["reward"] = {"kind": "throughput_balance", "imbalance_weight": 2.0, "scale": 0.1}
+    data["episode"] = {**data["episode"], "length_s": length, "steady_state_s": None}
+    return parse_scenario(data, source=f"{scenario.name} (general)")
+
+
+def _paper_scenarios() -> list[Scenario]:
+    from importlib import resources
+
+    from fgw_service.policy.shipped import SHIPPED_SCENARIOS
+
+    root = resources.files("fgw_service") / "configs"
+    return [load_scenario(str(root / f"{name}.yaml")) for name in SHIPPED_SCENARIOS]
+
+
+class GeneralEnv(gym.Env):
+    """Positioning on scenarios drawn from the generator, with the general observation.
+
+    Args:
+        scenario_seed: seeds the stream of drawn scenarios (refused if it is the held-out
+            suite's); with ``reset(seed=...)``'s seed it fixes every episode.
+        paper_share: the probability that an episode is one of the paper's three scenarios
+            (half of those from their fixed start, half from a random cell).
+        length_s: every episode's length; by default each scenario's steady-state horizon.
+        scenarios: fly only these (e.g. a validation suite), drawn uniformly, instead.
+
+    ``info`` is the positioning env's (positions, throughputs, ...) plus ``scenario``: the
+    episode's scenario name.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario_seed: int = 1,
+        paper_share: float = 0.25,
+        length_s: float | None = None,
+        scenarios: Sequence[Scenario] | None = None,
+    ) -> None:
+        from fgw_service.policy.scenarios import training_seed_ok
+
+        super().__init__()
+        if not training_seed_ok(scenario_seed):
+            raise ValueError(
+                f"scenario_seed {scenario_seed} is the held-out suite's: never train on it"
+            )
+        if not 0.0 <= paper_share <= 1.0:
+            raise ValueError(f"paper_share must be in [0, 1], got {paper_share}")
+        self.scenario_seed = int(scenario_seed)
+        self.paper_share = float(paper_share)
+        self.length_s = length_s
+        self.fixed = list(scenarios) if scenarios is not None else None
+        self.paper = _paper_scenarios() if self.paper_share > 0 and not self.fixed else []
+        self.action_space = spaces.Discrete(len(Action))
+        self.observation_space = spaces.Box(LOW, HIGH, (SIZE,), dtype=np.float32)
+        self._rng = np.random.default_rng(self.scenario_seed)
+        self._episode = 0
+        self.inner = None
+        self.builder: GeneralObservation | None = None
+
+    def _draw(self) -> tuple[Scenario, bool]:
+        from fgw_service.policy.scenarios import draw_scenario
+
+        rng = self.np_random
+        if self.fixed:
+            return self.fixed[int(rng.integers(len(self.fixed)))], False
+        if self.paper and rng.random() < self.paper_share:
+            return self.paper[int(rng.integers(len(self.paper)))], bool(rng.random() < 0.5)
+        data = draw_scenario(self._rng, f"drawn-{self.scenario_seed}-{self._episode}")
+        return parse_scenario(data, source=data["name"]), False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        from fgw_service.policy.env import PositioningEnv
+
+        super().reset(seed=seed)
+        if seed is not None:
+            self._rng = np.random.default_rng([self.scenario_seed, int(seed)])
+            self._episode = 0
+        scenario, random_start = self._draw()
+        self._episode += 1
+        general = as_general(scenario, self.length_s)
+        self.inner = PositioningEnv(general, random_start=random_start)
+        self.builder = GeneralObservation(general)
+        _obs, info = self.inner.reset(seed=int(self.np_random.integers(2**31)), options=options)
+        world = self.inner.world
+        info = {
+            **info,
+            "positions_m": {k: v.tolist() for k, v in world.positions_m().items()},
+            "scenario": scenario.name,
+        }
+        return self.builder.from_info(info), info
+
+    def step(self, action: int):
+        if self.inner is None or self.builder is None:
+            raise RuntimeError("step() before reset(): call env.reset() first")
+        _obs, _r, terminated, truncated, info = self.inner.step(action)
+        values = list(
+            self.inner.topology.balanced_throughputs(info["link_throughputs_mbps"]).values()
+        )
+        reward = REWARD_SCALE * balance_reward(values, 2.0) * 2 / len(values)
+        info = {**info, "scenario": self.inner.scenario.name}
+        return self.builder.from_info(info), reward, terminated, truncated, info
+
+
+def is_general_model(model) -> bool:
+    """Whether a loaded model observes the general observation (rather than one scenario's)."""
+    shape = getattr(model.observation_space, "shape", None)
+    return shape == (SIZE,) and bool(np.all(model.observation_space.low == LOW))
+
+
+class GeneralPilot:
+    """A general policy behind the daemon's closed-loop seam (``decide``): it builds the general
+    observation from what the daemon measures, so a general model flies any scenario there."""
+
+    def __init__(self, scenario: Scenario, model) -> None:
+        self.builder = GeneralObservation(scenario)
+        self.model = model
+        self.events: list[dict] = []  # none: a policy has no plan to log
+
+    def decide(
+        self,
+        time_s: float,
+        setpoint_m: Sequence[float],
+        positions_m: Mapping[str, Sequence[float]],
+        link_mbps: Sequence[float] | None,
+    ) -> int:
+        """The greedy action for what the FGW knows at ``time_s``."""
+        obs = self.builder.vector(time_s, positions_m, setpoint_m, link_mbps)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return int(np.asarray(action).reshape(-1)[0])
+
+    def reset(self) -> None:
+        """Nothing to forget: the policy's memory is its observation."""
+
+
+def pilot_for(model, scenario: Scenario):
+    """What the daemon flies with a loaded ``model``: a :class:`GeneralPilot` for a general
+    policy, the model itself for a scenario's own policy."""
+    return GeneralPilot(scenario, model) if is_general_model(model) else model
+
+
+def general_controller(scenario: Scenario, model):
+    """An evaluation controller (``obs, info -> action``) flying the general ``model``'s greedy
+    policy in ``scenario``: it ignores the scenario env's own observation and builds the general
+    one from ``info``."""
+    pilot = GeneralPilot(scenario, model)
+
+    def act(obs, info) -> int:
+        return pilot.decide(
+            float(info.get("time_s", 0.0)),
+            info["setpoint_m"],
+            info["positions_m"],
+            info.get("link_throughputs_mbps"),
+        )
+
+    act.pilot = pilot
+    return act
