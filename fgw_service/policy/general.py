@@ -55,6 +55,7 @@ __all__ = [
     "SnrPrior",
     "general_controller",
     "is_general_model",
+    "model_mismatch",
     "pilot_for",
 ]
 
@@ -335,6 +336,23 @@ class GeneralEnv(gym.Env):
         reward = REWARD_SCALE * balance_reward(values, 2.0) * 2 / len(values)
         info = {**info, "scenario": self.inner.scenario.name}
         return self.builder.from_info(info), reward, terminated, truncated, info
+
+
+def model_mismatch(model, scenario: Scenario, name: str = "policy") -> str | None:
+    """Why a trained ``model`` cannot fly ``scenario``, in one line naming it as ``name``, or
+    None: a general policy fits every scenario with at most :data:`MAX_FAPS` FAPs; a scenario's
+    own policy fits when its spaces are the scenario env's
+    (:func:`~fgw_service.policy.observation.policy_mismatch`)."""
+    from fgw_service.policy.observation import policy_mismatch
+
+    if not is_general_model(model):
+        return policy_mismatch(model, scenario, name=name)
+    if len(scenario.faps) > MAX_FAPS:
+        return (
+            f"{name}: a general policy with slots for {MAX_FAPS} FAPs, scenario "
+            f"{scenario.name!r} has {len(scenario.faps)}"
+        )
+    return None
 
 
 def is_general_model(model) -> bool:

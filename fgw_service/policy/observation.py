@@ -224,18 +224,7 @@ class ObservationBuilder:
 def policy_mismatch(policy, scenario: Scenario, name: str = "policy") -> str | None:
     """Why a trained policy cannot fly ``scenario`` (its observation or action space differs
     from the scenario's env: a policy trained on another scenario), in one line naming it as
-    ``name``; ``None`` when it fits. A general policy (:mod:`fgw_service.policy.general`) fits
-    every scenario with at most its FAP slots."""
-    from fgw_service.policy.general import MAX_FAPS, is_general_model
-
-    if is_general_model(policy):
-        n_faps = len(scenario.faps)
-        if n_faps > MAX_FAPS:
-            return (
-                f"{name}: a general policy with slots for {MAX_FAPS} FAPs, scenario "
-                f"{scenario.name!r} has {n_faps}"
-            )
-        return None
+    ``name``; ``None`` when it fits."""
     builder = ObservationBuilder.for_scenario(scenario)
     shape = getattr(getattr(policy, "observation_space", None), "shape", None)
     if shape is not None and tuple(shape) != (builder.size,):

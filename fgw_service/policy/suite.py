@@ -46,7 +46,7 @@ __all__ = ["evaluate_scenario_file", "evaluate_suite", "suite_table"]
 
 def _policy_for(scenario, policy_path: str | bool | None):
     """(model, path, note): the policy flown on ``scenario`` and why there is none."""
-    from fgw_service.policy.observation import policy_mismatch
+    from fgw_service.policy.general import model_mismatch
     from fgw_service.policy.shipped import SHIPPED_SCENARIOS, shipped_policy
     from fgw_service.policy.train import load_policy
 
@@ -54,7 +54,7 @@ def _policy_for(scenario, policy_path: str | bool | None):
         return None, None, "no policy: evaluated without one (--no-policy)"
     if policy_path is not None:
         model = load_policy(policy_path)
-        why = policy_mismatch(model, scenario)
+        why = model_mismatch(model, scenario)
         if why is None:
             return model, str(policy_path), None
         return None, None, f"no policy: {policy_path} does not fit ({why})"

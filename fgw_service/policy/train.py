@@ -335,10 +335,10 @@ def _load_dqn(path: str | Path, env=None):
 def check_policy_fits(model, scenario: Scenario, name: str = "policy") -> None:
     """ValueError in one line when ``model`` observes or acts in spaces other than the ones
     ``scenario``'s env has (a policy trained on another scenario), before any flight or search
-    (the reason: :func:`~fgw_service.policy.observation.policy_mismatch`)."""
-    from fgw_service.policy.observation import policy_mismatch
+    (the reason: :func:`~fgw_service.policy.general.model_mismatch`; a general policy fits any)."""
+    from fgw_service.policy.general import model_mismatch
 
-    why = policy_mismatch(model, scenario, name=name)
+    why = model_mismatch(model, scenario, name=name)
     if why is not None:
         raise ValueError(why)
 

@@ -23,8 +23,8 @@ from fgw_service.policy.general import (
     SnrPrior,
     as_general,
     is_general_model,
+    model_mismatch,
 )
-from fgw_service.policy.observation import policy_mismatch
 from fgw_service.policy.scenarios import HELDOUT_SEED
 from fgw_service.topology import Topology
 from tests.conftest import CONFIGS
@@ -170,8 +170,8 @@ def test_a_general_model_fits_any_scenario_with_its_slots() -> None:
     assert is_general_model(model)
     assert not is_general_model(_Model(size=9, low=-1.0, high=2.0))
     for name in ("asymmetric", "moving_fap", "two_faps"):
-        assert policy_mismatch(model, load_scenario(CONFIGS / f"{name}.yaml")) is None
-    why = policy_mismatch(model, _scenario(1600, 0, faps=4), name="policy general.zip")
+        assert model_mismatch(model, load_scenario(CONFIGS / f"{name}.yaml")) is None
+    why = model_mismatch(model, _scenario(1600, 0, faps=4), name="policy general.zip")
     assert why is not None and "policy general.zip" in why and "4" in why
 
 
