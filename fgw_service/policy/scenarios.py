@@ -62,6 +62,7 @@ __all__ = [
     "HELDOUT_SUITE",
     "MIN_RELAY_SNR_DB",
     "draw_scenario",
+    "draw_suite",
     "generate",
     "heldout_suite",
     "load_suite",
@@ -236,24 +237,20 @@ def _yaml_text(data: dict[str, Any], seed: int, index: int) -> str:
     return head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 
-def generate(
-    count: int, seed: int, out_dir: str | Path, prefix: str = "gen", stratified: bool = False
-) -> list[Path]:
-    """Draw ``count`` scenarios with ``seed`` and write ``DIR/<prefix>-<seed>-<k>.yaml``;
-    returns the paths. The same seed gives the same files; each is checked by loading it back.
-
-    ``stratified``: instead of drawing the FAP count and the traffic mode, cycle through every
-    combination (1, 2, 3 FAPs times per-link, relayed), so a suite of 6 k scenarios holds k of
-    each; everything else is drawn as usual. The held-out suite is drawn so."""
+def draw_suite(
+    count: int, seed: int, prefix: str = "gen", stratified: bool = False
+) -> list[dict[str, Any]]:
+    """Draw ``count`` scenarios with ``seed``, named ``<prefix>-<seed>-<k>``, as the mappings
+    their YAML holds (what :func:`generate` writes). ``stratified``: instead of drawing the FAP
+    count and the traffic mode, cycle through every combination (1, 2, 3 FAPs times per-link,
+    relayed), so a suite of 6 k scenarios holds k of each; everything else is drawn as usual."""
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise ValueError(f"count must be an integer >= 1, got {count!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    out = Path(out_dir)
     rng = np.random.default_rng(seed)
-    paths = []
+    out = []
     for k in range(count):
-        name = f"{prefix}-{seed}-{k:03d}"
         strata = {}
         if stratified:
             d = DISTRIBUTION
@@ -261,8 +258,20 @@ def generate(
                 "fap_count": d.fap_counts[k % len(d.fap_counts)],
                 "traffic": d.traffic[(k // len(d.fap_counts)) % len(d.traffic)],
             }
-        data = draw_scenario(rng, name, **strata)
-        path = out / f"{name}.yaml"
+        out.append(draw_scenario(rng, f"{prefix}-{seed}-{k:03d}", **strata))
+    return out
+
+
+def generate(
+    count: int, seed: int, out_dir: str | Path, prefix: str = "gen", stratified: bool = False
+) -> list[Path]:
+    """Draw ``count`` scenarios with ``seed`` (:func:`draw_suite`) and write
+    ``DIR/<prefix>-<seed>-<k>.yaml``; returns the paths. The same seed gives the same files;
+    each is checked by loading it back. The held-out suite is drawn ``stratified``."""
+    out = Path(out_dir)
+    paths = []
+    for k, data in enumerate(draw_suite(count, seed, prefix, stratified)):
+        path = out / f"{data['name']}.yaml"
         atomic_write_text(path, _yaml_text(data, seed, k))
         load_scenario(path)  # what `check` does: a file that does not load is never left behind
         paths.append(path)

@@ -261,12 +261,11 @@ def validate(scenario: Scenario | GeneralConfig, model, settings) -> dict[str, A
 
 
 def validation_scenarios(config: GeneralConfig) -> list[Scenario]:
-    """The general policy's validation scenarios: ``general.validation_count`` drawn with
-    ``general.validation_seed`` (ValueError when that is the held-out suite's seed)."""
-    import numpy as np
-
+    """The general policy's validation scenarios: ``general.validation_count`` drawn stratified
+    with ``general.validation_seed``, the files ``fgw-service scenarios generate --count N --seed
+    S --stratified --prefix validation`` writes (ValueError when S is the held-out suite's)."""
     from fgw_service.config import parse_scenario
-    from fgw_service.policy.scenarios import draw_scenario, training_seed_ok
+    from fgw_service.policy.scenarios import draw_suite, training_seed_ok
 
     g = config.general
     if not training_seed_ok(g.validation_seed):
@@ -274,12 +273,8 @@ def validation_scenarios(config: GeneralConfig) -> list[Scenario]:
             f"general.validation_seed {g.validation_seed} is the held-out suite's: never select "
             "a model on it"
         )
-    rng = np.random.default_rng(g.validation_seed)
-    out = []
-    for k in range(g.validation_count):
-        data = draw_scenario(rng, f"validation-{g.validation_seed}-{k:03d}")
-        out.append(parse_scenario(data, source=data["name"]))
-    return out
+    drawn = draw_suite(g.validation_count, g.validation_seed, "validation", stratified=True)
+    return [parse_scenario(data, source=data["name"]) for data in drawn]
 
 
 def validate_general(config: GeneralConfig, model, settings) -> dict[str, Any]:
