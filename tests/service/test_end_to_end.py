@@ -504,3 +504,38 @@ def test_relock_flies_the_sitl_closed_loop_without_a_policy(tmp_path, sitl_facto
         assert j["decision"] in ("hold", "dip")
         assert len(j["measured_mbps"]) == 2 and min(j["settled_mbps"]) > 0
     assert all(d["sent"] for d in decisions.values())
+
+
+def test_a_general_policy_flies_the_sitl_from_the_daemons_measurements(tmp_path, sitl_factory):
+    """A general model (any scenario: its own observation) behind the daemon's closed-loop seam:
+    every decision is the model's, made from the general observation of what the daemon
+    measured (the SITL's radio), and the FGW flies where it says."""
+    from gymnasium import spaces
+
+    from fgw_service.policy.actions import Action
+    from fgw_service.policy.general import GLOBAL_NAMES, HIGH, LOW, PEER_NAMES, SIZE, pilot_for
+
+    class RightwardModel:  # the spaces of a trained general DQN; always Right
+        observation_space = spaces.Box(LOW, HIGH, (SIZE,), dtype=np.float32)
+        action_space = spaces.Discrete(len(Action))
+        seen: list = []
+
+        def predict(self, obs, deterministic=True):
+            self.seen.append(np.asarray(obs))
+            return np.array([int(Action.RIGHT)]), None
+
+    scenario, path = scenario_with("asymmetric", tmp_path, fgw_start_m=(400.0, 400.0))
+    sitl = sitl_factory(path, 2, speedup=10.0)
+    model = RightwardModel()
+    pilot = pilot_for(model, scenario)
+    assert pilot is not model  # a general model flies through its pilot
+    daemon = DaemonThread(scenario, pilot, sitl.endpoints(), tmp_path / "log", duration_s=20)
+    reason = daemon.join(timeout_s=60)
+    assert reason.startswith("flew 20 decisions"), reason
+    decisions = daemon.decisions()
+    assert len(model.seen) == 20 and all(d["action"] == "RIGHT" for d in decisions)
+    measured = len(GLOBAL_NAMES) + PEER_NAMES.index("measured")
+    for obs, d in zip(model.seen, decisions, strict=True):  # each saw what was measured
+        assert obs[measured] * 70 == pytest.approx(d["link_throughputs_mbps"][0], abs=1e-3)
+    xs = [d["positions_m"]["fgw"][0] for d in decisions]
+    assert xs[-1] > xs[0] + 50.0  # it flew east, as the model said
