@@ -6,7 +6,9 @@ runs. A backend runs them and hands back every result keyed by the job's name:
 
 * :class:`InlineBackend` (``workers=1``): in this process, one after another;
 * :class:`ProcessBackend` (``--workers N``, the default for N > 1): a local pool of N processes
-  started with ``spawn`` (no inherited threads or locks from torch or numba);
+  that live for the whole run, forked from a clean *forkserver* that imported the jobs' modules
+  once (``spawn`` where there is no forkserver): a worker starts in milliseconds with torch,
+  numba and JSBSim already loaded, and never inherits the driver's threads or locks;
 * :class:`RayBackend` (``--ray`` or ``--ray ADDRESS``): Ray tasks, on a Ray started for the run
   or on an existing cluster (``pip install 'fgw-service[ray]'``; docs/distributed.md).
 
@@ -16,6 +18,11 @@ same wherever it runs. A worker that dies mid-job (killed, out of memory) costs 
 raise again) and, like a job that exhausted its retries, is reported in :class:`JobReport`'s
 ``failed`` with the reason, never dropped. :func:`require_all` turns failures into one error
 naming every failed job.
+
+Jobs carry a ``cost`` (a relative estimate of their work): the process pool and Ray start the
+costliest first, so that a long job does not start last and leave the other workers idle at the
+end (longest-processing-time-first); the order never changes a result, which is keyed by name.
+:class:`JobReport` also records each job's wall and CPU seconds as measured in its worker.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -49,12 +57,19 @@ Progress = Callable[[str, int, int], None]  # (job name, jobs done, jobs in all)
 @dataclass(frozen=True)
 class Job:
     """One unit of work: ``fn(*args, **kwargs)``. ``fn`` must be a module-level function (it
-    is sent to other processes by reference) and ``name`` unique within a run."""
+    is sent to other processes by reference) and ``name`` unique within a run.
+
+    ``cost``: a relative estimate of the job's work (any unit, the same within a run): the
+    costliest jobs start first. ``imports``: modules ``fn`` imports when it runs (its lazy
+    imports), which a process pool's forkserver loads once before any worker starts; ``fn``'s
+    own module always is. Neither changes the job's result."""
 
     name: str
     fn: Callable[..., Any]
     args: tuple = ()
     kwargs: dict = field(default_factory=dict)
+    cost: float = 1.0
+    imports: tuple[str, ...] = ()
 
     def run(self) -> Any:
         return self.fn(*self.args, **self.kwargs)
@@ -69,6 +84,13 @@ class JobReport:
     failed: dict[str, str] = field(default_factory=dict)
     attempts: dict[str, int] = field(default_factory=dict)
     backend: str = ""
+    #: each finished job's wall and CPU seconds, measured around ``fn`` in its worker
+    seconds: dict[str, float] = field(default_factory=dict)
+    cpu_s: dict[str, float] = field(default_factory=dict)
+
+    def keep(self, name: str, timed: tuple[Any, float, float]) -> None:
+        """Record a finished job's ``(result, wall s, CPU s)`` as :func:`_call` returns it."""
+        self.results[name], self.seconds[name], self.cpu_s[name] = timed
 
 
 class JobsFailed(RuntimeError):
@@ -102,8 +124,23 @@ def _check(jobs: Sequence[Job]) -> None:
             raise TypeError(f"jobs: expected Job, got {type(j).__name__}")
 
 
-def _call(job: Job) -> Any:
-    return job.run()
+def _call(job: Job) -> tuple[Any, float, float]:
+    """Run ``job`` (in a worker): its result, and the wall and CPU seconds it took there."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = job.run()
+    return result, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _by_cost(jobs: Sequence[Job]) -> list[Job]:
+    """The jobs, costliest first (ties in the given order)."""
+    return sorted(jobs, key=lambda j: -float(j.cost))
+
+
+def _modules(jobs: Sequence[Job]) -> list[str]:
+    """What a worker imports before its first job: this module, each job function's module
+    and the modules the jobs declare."""
+    found = {__name__} | {j.fn.__module__ for j in jobs} | {m for j in jobs for m in j.imports}
+    return sorted(found - {"__main__"})
 
 
 class InlineBackend:
@@ -117,7 +154,7 @@ class InlineBackend:
         for k, job in enumerate(jobs, start=1):
             report.attempts[job.name] = 1
             try:
-                report.results[job.name] = job.run()
+                report.keep(job.name, _call(job))
             except Exception:  # noqa: BLE001 - reported by name, never lost
                 report.failed[job.name] = traceback.format_exc()
             if progress:
@@ -126,7 +163,15 @@ class InlineBackend:
 
 
 class ProcessBackend:
-    """A local pool of ``workers`` spawned processes.
+    """A local pool of ``workers`` processes that live for the whole run.
+
+    ``start_method`` ``"forkserver"`` (the default where the platform has it, as on Linux):
+    the first run of the process starts multiprocessing's forkserver, a fresh single-threaded
+    interpreter that imports the jobs' modules (:func:`_modules`) once; every worker is then
+    forked from it, with those modules loaded, instead of starting an interpreter and importing
+    torch, numba and JSBSim again (a few seconds of CPU per worker). The forkserver lives as
+    long as the driver and keeps the modules of the run that started it (a later run's workers
+    import what else they need). ``"spawn"``: each worker a fresh interpreter, as before.
 
     When a worker dies, the pool breaks and every job in flight on it is lost with it, the
     innocent ones too. Those jobs then run again *isolated*, each in a process of its own
@@ -135,17 +180,38 @@ class ProcessBackend:
 
     name = "process"
 
-    def __init__(self, workers: int, retries: int = DEFAULT_RETRIES) -> None:
+    def __init__(
+        self, workers: int, retries: int = DEFAULT_RETRIES, start_method: str | None = None
+    ) -> None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+        available = multiprocessing.get_all_start_methods()
+        if start_method is None:
+            start_method = "forkserver" if "forkserver" in available else "spawn"
+        if start_method not in ("forkserver", "spawn") or start_method not in available:
+            raise ValueError(
+                f"start_method must be 'forkserver' or 'spawn' (as the platform offers: "
+                f"{', '.join(available)}), got {start_method!r}"
+            )
         self.workers = workers
         self.retries = retries
-        self._context = multiprocessing.get_context("spawn")
+        self.start_method = start_method
+        self._context = multiprocessing.get_context(start_method)
+
+    def _start(self, jobs: Sequence[Job]) -> None:
+        """Start the forkserver, if this process has none yet, with the jobs' modules loaded."""
+        if self.start_method != "forkserver":
+            return
+        from multiprocessing import forkserver
+
+        self._context.set_forkserver_preload(_modules(jobs))  # read when the server starts
+        forkserver.ensure_running()
 
     def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport:
         _check(jobs)
+        self._start(jobs)
         report = JobReport(backend=self.name)
         state = {"done": 0}
 
@@ -156,12 +222,12 @@ class ProcessBackend:
 
         lost: list[Job] = []
         with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context) as pool:
-            futures = {pool.submit(_call, job): job for job in jobs}
+            futures = {pool.submit(_call, job): job for job in _by_cost(jobs)}
             for future in cf.as_completed(futures):
                 job = futures[future]
                 report.attempts[job.name] = 1
                 try:
-                    report.results[job.name] = future.result()
+                    report.keep(job.name, future.result())
                 except cf.process.BrokenProcessPool:
                     lost.append(job)
                     continue
@@ -180,7 +246,7 @@ class ProcessBackend:
             report.attempts[job.name] += 1
             with cf.ProcessPoolExecutor(max_workers=1, mp_context=self._context) as one:
                 try:
-                    report.results[job.name] = one.submit(_call, job).result()
+                    report.keep(job.name, one.submit(_call, job).result())
                     return job
                 except cf.process.BrokenProcessPool:
                     continue
@@ -242,7 +308,7 @@ class RayBackend:
         try:
             remote = ray.remote(max_retries=self.retries, retry_exceptions=False)(_call)
             refs = {}
-            for job in jobs:
+            for job in _by_cost(jobs):  # Ray starts tasks about in the order they come
                 report.attempts[job.name] = 1
                 refs[remote.remote(job)] = job
             remaining = list(refs)
@@ -251,7 +317,7 @@ class RayBackend:
                 ready, remaining = ray.wait(remaining, num_returns=1)
                 job = refs[ready[0]]
                 try:
-                    report.results[job.name] = ray.get(ready[0])
+                    report.keep(job.name, ray.get(ready[0]))
                 except RayTaskError as exc:
                     report.failed[job.name] = str(exc)
                 except (WorkerCrashedError, TaskCancelledError, ray.exceptions.RayError) as exc:

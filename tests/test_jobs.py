@@ -3,7 +3,13 @@ dies costs its job a retry, never the job."""
 
 from __future__ import annotations
 
+import json
 import os
+import signal
+import subprocess
+import sys
+import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -40,6 +46,26 @@ def die_once(marker: str) -> str:
 
 def always_die() -> None:
     os._exit(9)
+
+
+def wait_to_be_killed(marker: str) -> str:
+    """The first time, writes its worker's pid to ``marker`` and waits (the test kills that
+    worker from outside); the second time, returns."""
+    path = Path(marker)
+    if path.exists():
+        return "survived"
+    path.write_text(str(os.getpid()))
+    time.sleep(120)
+    return "was never killed"
+
+
+def started_at(_cost: float) -> int:
+    return time.monotonic_ns()
+
+
+def loaded(names: list[str]) -> dict[str, bool]:
+    """Which of ``names`` the worker had imported when the job started."""
+    return {n: n in sys.modules for n in names}
 
 
 def _jobs():
@@ -82,9 +108,63 @@ def test_a_job_that_always_kills_its_worker_is_named_after_its_retries():
     assert "died in each of 2 attempts" in report.failed["doomed"]
 
 
+@pytest.mark.timeout(120)
+def test_a_worker_killed_from_outside_mid_job_costs_its_job_a_retry(tmp_path):
+    marker = tmp_path / "pid"
+    jobs = [Job("victim", wait_to_be_killed, (str(marker),)), *_jobs()[:3]]
+    got: list = []
+    runner = threading.Thread(target=lambda: got.append(run_jobs(jobs, ProcessBackend(2))))
+    runner.start()
+    deadline = time.monotonic() + 60
+    while not (marker.exists() and marker.read_text()):
+        assert time.monotonic() < deadline, "the job never started"
+        time.sleep(0.05)
+    os.kill(int(marker.read_text()), signal.SIGKILL)  # the worker this test's pool started
+    runner.join(timeout=90)
+    report = got[0]
+    assert report.results["victim"] == "survived" and report.attempts["victim"] == 2
+    assert set(report.results) == {"victim", "j0", "j1", "j2"} and not report.failed
+
+
+def test_the_costliest_jobs_start_first_and_results_keep_their_names():
+    costs = [1.0, 5.0, 2.0, 4.0]
+    jobs = [Job(f"c{c:g}", started_at, (c,), cost=c) for c in costs]
+    for backend in (ProcessBackend(1), ProcessBackend(1, start_method="spawn")):
+        report = run_jobs(jobs, backend)
+        order = sorted(report.results, key=report.results.get)
+        assert order == ["c5", "c4", "c2", "c1"], backend.start_method
+        assert set(report.seconds) == set(report.cpu_s) == set(report.results)
+
+
+def _fresh_driver(start_method: str) -> dict[str, bool]:
+    """A pool's first run in a fresh driver process (whose forkserver starts with it)."""
+    code = (
+        "from fgw_service.jobs import Job, ProcessBackend, require_all\n"
+        "from tests.test_jobs import loaded\n"
+        f"pool = ProcessBackend(1, start_method={start_method!r})\n"
+        "job = Job('j', loaded, (['colorsys', 'tests.test_jobs'],), imports=('colorsys',))\n"
+        "import json; print(json.dumps(require_all(pool.run([job]))['j']))\n"
+    )
+    from tests.conftest import REPO
+
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                         text=True, timeout=120, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+@pytest.mark.timeout(240)
+def test_forkserver_workers_start_with_the_jobs_modules_loaded():
+    # forked from a server that imported them once: nothing left to import before the job
+    assert _fresh_driver("forkserver") == {"colorsys": True, "tests.test_jobs": True}
+    # a spawned worker imports the job's own module when it unpickles the job, nothing else
+    assert _fresh_driver("spawn") == {"colorsys": False, "tests.test_jobs": True}
+
+
 def test_bad_arguments_name_the_parameter():
     with pytest.raises(ValueError, match="workers"):
         ProcessBackend(0)
+    with pytest.raises(ValueError, match="start_method"):
+        ProcessBackend(2, start_method="fork")
     with pytest.raises(ValueError, match="duplicate names"):
         run_jobs([Job("a", fail, (1,)), Job("a", fail, (2,))])
     assert make_backend(1).name == "inline" and make_backend(3).name == "process"

@@ -56,10 +56,19 @@ def train_seed(
     resume: bool,
     command: Sequence[str],
 ) -> dict[str, Any]:
-    """One job: train ``seed`` into ``out_dir`` and validate it; its row of the seeds table."""
+    """One job: train ``seed`` into ``out_dir`` and validate it; its row of the seeds table.
+
+    With ``resume``, a seed whose training already reached its budget and was validated (its
+    ``seed_validation.json`` says so) is handed back as it is, neither retrained nor validated
+    again: a long ``--seeds`` run can be done in pieces, each ``--resume`` going on with the
+    seeds not yet finished."""
     from fgw_service.policy.train import load_policy, train, validate
 
     out = Path(out_dir)
+    budget = scenario.training.timesteps if timesteps is None else int(timesteps)
+    done = _finished(out, budget) if resume else None
+    if done is not None:
+        return {**done, "files": {name: (out / name).read_bytes() for name in SHIPPED_BACK}}
     summary = train(
         scenario,
         out,
@@ -90,6 +99,23 @@ def train_seed(
     atomic_write_text(out / "seed_validation.json", json.dumps(row, indent=1) + "\n")
     # the small outputs travel back with the result: no filesystem shared with the driver needed
     return {**row, "files": {name: (out / name).read_bytes() for name in SHIPPED_BACK}}
+
+
+def _finished(out: Path, budget: int) -> dict[str, Any] | None:
+    """The seed's row when ``out`` holds a training finished at ``budget`` steps and its
+    validation (every file the driver gets back), else None."""
+    try:
+        row = json.loads((out / "seed_validation.json").read_text(encoding="utf-8"))
+        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    complete = (
+        not summary.get("interrupted")
+        and summary.get("timesteps") == row.get("timesteps")
+        and int(row.get("timesteps", -1)) >= budget
+        and all((out / name).exists() for name in SHIPPED_BACK)
+    )
+    return row if complete else None
 
 
 def train_seeds(
@@ -133,6 +159,7 @@ def train_seeds(
             fn=train_seed,
             args=(scenario, str(out / "seeds" / str(s)), s, timesteps, n_envs, resume,
                   list(seed_command(s)) if seed_command else list(command)),
+            imports=("fgw_service.policy.train",),  # torch, stable-baselines3: loaded once
         )
         for s in seeds
     ]

@@ -42,6 +42,9 @@ from fgw_service.policy.baselines import BASELINES  # the best applicable one is
 
 __all__ = ["evaluate_scenario_file", "evaluate_suite", "suite_table"]
 
+#: one link's settled curve (the oracle's) costs about as much CPU as this many seconds of an
+#: evaluation episode on that link (measured on generated scenarios: 43-62 s)
+ORACLE_EPISODE_S = 50.0
 
 
 def _policy_for(scenario, policy_path: str | bool | None):
@@ -178,6 +181,32 @@ def _aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def _job_plan(
+    scenario, seeds: Sequence[int], length_s, methods: Sequence[str] | None, policy_path
+) -> tuple[float, tuple[str, ...]]:
+    """A scenario job's (cost, imports): its work in link-seconds of episode (each method and
+    seed flies an episode on every link, and each link's settled curve is worth
+    :data:`ORACLE_EPISODE_S`), so the longest start first; and the modules its worker loads,
+    the policy's (torch, stable-baselines3) only when a policy may fly."""
+    from fgw_service.policy.evaluate import evaluation_length, method_names
+    from fgw_service.policy.shipped import SHIPPED_SCENARIOS
+
+    may_fly = policy_path is not False and (
+        policy_path is not None or scenario.name in SHIPPED_SCENARIOS
+    )
+    asked = None if methods is None else [m for m in methods if m != "policy"]
+    flown = len(method_names(scenario, has_policy=False, methods=asked))
+    if may_fly and (methods is None or "policy" in methods):
+        flown += 1
+    links = len(scenario.links)
+    length = evaluation_length(scenario, length_s)
+    cost = links * (flown * len(seeds) * length + ORACLE_EPISODE_S)
+    imports = ("fgw_service.policy.evaluate",)
+    if may_fly:
+        imports += ("fgw_service.policy.train",)
+    return cost, imports
+
+
 def _check_methods(files: Sequence[str | Path], methods: Sequence[str] | None) -> None:
     """Refuse, before any work, a method that does not apply to one of the scenarios."""
     from fgw_service.config import load_scenario
@@ -220,16 +249,20 @@ def evaluate_suite(
     if dup:
         raise ValueError(f"suite: scenario files with the same name: {', '.join(dup)}")
     _check_methods(files, methods)
-    jobs = [
-        Job(
+    from fgw_service.config import load_scenario
+
+    jobs = []
+    for name, f in zip(names, files, strict=True):
+        cost, imports = _job_plan(load_scenario(f), seeds, length_s, methods, policy_path)
+        jobs.append(Job(
             name=name,
             fn=evaluate_scenario_file,
             args=(str(f), Path(f).read_text(encoding="utf-8"), [int(v) for v in seeds],
                   length_s, None if methods is None else list(methods), policy_path,
                   flown_oracle),
-        )
-        for name, f in zip(names, files, strict=True)
-    ]
+            cost=cost,
+            imports=imports,
+        ))
     results = require_all(run_jobs(jobs, backend, progress))
     rows = []
     for name in names:  # each scenario's files written here, wherever its job ran

@@ -173,9 +173,12 @@ def test_resume_adds_seeds_and_keeps_the_ones_already_trained(tmp_path, capsys) 
     assert main([*base, "--seeds", "0-1", "--resume"]) == 0
     table = json.loads((out / "seeds.json").read_text())
     assert [r["seed"] for r in table["seeds"]] == [0, 1]
-    again = table["seeds"][0]
-    assert {k: v for k, v in again.items() if k != "wall_s"} == {
-        k: v for k, v in first.items() if k != "wall_s"
-    }
+    assert table["seeds"][0] == first  # a finished seed is kept as it is, not retrained
     assert _same_weights(weights, _weights(out / "seeds" / "0" / "model.zip"))
+    # a seed interrupted before its budget is not finished: --resume trains it on
+    summary = json.loads((out / "seeds" / "1" / "summary.json").read_text())
+    assert seeds_module._finished(out / "seeds" / "1", 300) is not None
+    assert seeds_module._finished(out / "seeds" / "1", 400) is None
+    (out / "seeds" / "1" / "summary.json").write_text(json.dumps({**summary, "interrupted": True}))
+    assert seeds_module._finished(out / "seeds" / "1", 300) is None
     assert "--resume" in (out / "command.txt").read_text()
