@@ -117,3 +117,42 @@ def test_a_suite_flies_the_shipped_policy_on_a_paper_scenario_unless_told_not_to
     assert model is not None and used.endswith("asymmetric.zip") and note is None
     model, used, note = _policy_for(s, False)
     assert model is None and used is None and "--no-policy" in note
+
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_a_suite_gives_the_same_figures_inline_and_on_both_pools(tmp_path) -> None:
+    """Bit for bit: every figure of suite.json, inline, on the forkserver pool and on a spawned
+    one."""
+    from fgw_service.jobs import ProcessBackend
+    from fgw_service.policy.suite import evaluate_suite
+
+    files = _short_suite(tmp_path, count=3)
+    got = {}
+    for name, backend in (("inline", None), ("forkserver", ProcessBackend(2)),
+                          ("spawn", ProcessBackend(2, start_method="spawn"))):
+        suite = evaluate_suite(files, tmp_path / name, [0], length_s="steady",
+                               policy_path=False, backend=backend)
+        got[name] = json.dumps([{k: v for k, v in r.items() if k != "file"}
+                                for r in suite["scenarios"]] + [suite["summary"]])
+    assert got["inline"] == got["forkserver"] == got["spawn"]
+
+
+def test_a_suite_job_s_cost_counts_links_methods_and_seconds_and_its_imports(tmp_path):
+    from fgw_service.config import load_scenario
+    from fgw_service.policy.suite import ORACLE_EPISODE_S, _job_plan
+
+    for f in _short_suite(tmp_path, count=3):
+        s = load_scenario(f)
+        cost, imports = _job_plan(s, [0, 1], "steady", None, False)
+        flown = len(method_names(s, has_policy=False))
+        assert cost == len(s.links) * (flown * 2 * 30.0 + ORACLE_EPISODE_S)
+        assert imports == ("fgw_service.policy.evaluate",)  # no policy: no torch to load
+        cost, _ = _job_plan(s, [0], 60.0, ["relock"], False)
+        assert cost == len(s.links) * (60.0 + ORACLE_EPISODE_S)
+    paper = scenario("asymmetric")  # a shipped policy flies on it: one method more, and torch
+    cost, imports = _job_plan(paper, [0], 80.0, None, None)
+    assert cost == len(paper.links) * ((len(method_names(paper, has_policy=True))) * 80.0
+                                       + ORACLE_EPISODE_S)
+    assert imports == ("fgw_service.policy.evaluate", "fgw_service.policy.train")
