@@ -55,9 +55,19 @@ class TrainResult(dict):
     """The training summary (also written to ``summary.json``)."""
 
 
-def _make_env(config: Scenario | GeneralConfig, seed: int):
+def _make_env(config: Scenario | GeneralConfig, seed: int, worker: bool = False):
+    """The env factory; ``worker``: it runs in a SubprocVecEnv worker, which then ignores
+    SIGINT, so that a Ctrl-C (sent to the whole process group) reaches the trainer alone, which
+    saves a checkpoint and closes its workers (otherwise they die mid-step and the trainer
+    fails closing them, before writing its summary)."""
+
     def _init():
         from gymnasium.wrappers import RecordEpisodeStatistics
+
+        if worker:
+            import signal
+
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
         if isinstance(config, GeneralConfig):
             from fgw_service.policy.general import GeneralEnv
@@ -128,7 +138,7 @@ def train(
     atomic_write_text(out / "command.txt", shlex.join(cmd) + "\n")
 
     torch.set_num_threads(1)  # a tiny MLP: threads only contend with the env workers
-    fns = [_make_env(scenario, seed + i) for i in range(n_envs)]
+    fns = [_make_env(scenario, seed + i, worker=n_envs > 1) for i in range(n_envs)]
     venv = SubprocVecEnv(fns, start_method="fork") if n_envs > 1 else DummyVecEnv(fns)
     dqn = t.dqn
     latest = _latest_checkpoint(ckpt_dir) if resume else None

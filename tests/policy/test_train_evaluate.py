@@ -166,3 +166,36 @@ def test_commands_refuse_bad_input_in_one_line(tmp_path, capsys) -> None:
     assert info.value.code == 2 and "--timesteps" in capsys.readouterr().err
     assert main(["sweep", cfg, "--out", str(tmp_path)]) == 2
     assert "no 'sweep' block" in capsys.readouterr().err
+
+
+def test_ctrl_c_on_a_two_worker_training_saves_and_says_so(tmp_path) -> None:
+    """A Ctrl-C reaches the whole process group (the trainer and its env workers): the training
+    stops with a checkpoint to resume from and its summary written, exit 130."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fgw_service", "train", str(CONFIGS / "asymmetric.yaml"),
+         "--out", str(out), "--timesteps", "100000", "--n-envs", "2", "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 90
+        while not list((out / "tb").glob("*/events.*")) and time.monotonic() < deadline:
+            time.sleep(0.5)  # learning has started once SB3 opened its TensorBoard log
+        time.sleep(2.0)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and 0 < summary["timesteps"] < 100000
+    assert (out / "checkpoints" / f"step_{summary['timesteps']}.zip").is_file()
