@@ -24,7 +24,9 @@ import platform
 import re
 import shlex
 import shutil
+import signal
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Sequence
@@ -241,12 +243,27 @@ def train(
                 atomic_save(self.model.save, ckpt_dir / f"step_{step}.zip")
                 atomic_save(self.model.save_replay_buffer, ckpt_dir / "replay_buffer.pkl")
                 _validate(step)
-            return True
+            return not ctrl_c  # a Ctrl-C stops training here, between two steps
 
     done_before = model.num_timesteps
     remaining = max(0, timesteps - done_before)
     started = time.perf_counter()
     interrupted = False
+    # A Ctrl-C stops training at the next step boundary: raised mid-step, KeyboardInterrupt can
+    # land between two env workers' replies, and closing the workers then waits forever on a
+    # reply already read (SB3's SubprocVecEnv). A second Ctrl-C interrupts at once.
+    ctrl_c: list[bool] = []
+
+    def _on_sigint(signum, frame) -> None:
+        if ctrl_c:
+            raise KeyboardInterrupt
+        ctrl_c.append(True)
+
+    in_main = (  # Python's own Ctrl-C handling only (not in a thread, not when ignored)
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    )
+    previous = signal.signal(signal.SIGINT, _on_sigint) if in_main else None
     try:
         model.learn(
             total_timesteps=remaining,
@@ -257,6 +274,10 @@ def train(
         )
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+    interrupted = interrupted or bool(ctrl_c)
     wall_s = time.perf_counter() - started
     # the newest checkpoint is always the latest state, so --resume continues from it
     atomic_save(model.save, ckpt_dir / f"step_{model.num_timesteps}.zip")
