@@ -114,6 +114,17 @@ BLOCK_ACK_BYTES = 32
 #: (The mandatory DSSS rates 1/2/5.5/11 Mbit/s are also basic; the highest eligible OFDM
 #: rate wins for HT data at 6.5 Mbit/s and above.)
 BASIC_OFDM_RATES_BPS = (6e6, 12e6, 24e6)
+#: The Block Ack agreement's set-up (``LinkParams.addba_setup``): ADDBA Request and Response are
+#: management frames of a 24-byte header, a 9-byte Action body (category, action, dialog token,
+#: parameter set, timeout, starting sequence / status) and the FCS (MgtAddBaRequestHeader,
+#: MgtAddBaResponseHeader), bytes.
+ADDBA_FRAME_BYTES = 37
+#: Management frames go at the lowest basic rate (WifiRemoteStationManager::GetDataTxVector:
+#: ``GetBasicMode(0)``), DSSS 1 Mbit/s at 2.4 GHz, with the long PLCP preamble and header
+#: (192 us); their Acks at the same rate. (In ns-3's log an ADDBA Request and its Ack take
+#: 808 us: 488 + 10 + 304 us and the propagation delays.)
+DSSS_RATE_BPS = 1e6
+DSSS_LONG_PLCP_S = 192e-6
 
 # --- Rate control (minstrel-ht-wifi-manager.cc attributes) ---------------------------------------
 #: ``UpdateStatistics``: 50 ms.

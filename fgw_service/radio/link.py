@@ -103,6 +103,19 @@ class LinkParams:
             manager's data rate (HtFrameExchangeManager::SendMpduFromBaManager), so a link whose
             Minstrel-HT rate froze high can stay dead until that control rate gets through
             (docs/radio.md, "Links that die", which says what keeps 0 from being the default).
+        addba_setup: start the link as ns-3 3.44 does, with the Block Ack agreement's set-up
+            before the first A-MPDU (Minstrel-HT only; default False: the agreement is taken as
+            established at t = 0, the model's behaviour the agreement tests and golden flights
+            were made with). ns-3 sets the agreement up once more than one packet is queued
+            (HtFrameExchangeManager::NeedSetupBlockAck): when the first access finds one packet,
+            it goes alone at Minstrel-HT's rate with a normal Ack (ReportDataOk, and FindRate
+            may pick a sample rate); then the ADDBA Request, a management frame at the lowest
+            basic rate (DSSS 1 Mbit/s) whose Ack is reported to Minstrel-HT as ReportDataOk
+            too, booked on its current rate -- the sample rate just picked, which never carried
+            the frame; then the peer's ADDBA Response. That phantom success gives a random rate
+            a success history from the first milliseconds (docs/radio.md, "Steps": the climb
+            after 900 m -> 400 m). The management frames are taken as received whenever the
+            preamble is (DSSS 1 Mbit/s is far more robust than any HT MCS).
     """
 
     tx_power_dbm: float = S.TX_POWER.default  # type: ignore[assignment]
@@ -129,6 +142,7 @@ class LinkParams:
     minstrel_sample_columns: int = d.MINSTREL_SAMPLE_COLUMNS
     minstrel_aggregate_samples: bool = True
     bar_retry_limit: int = 7
+    addba_setup: bool = False
 
     def __post_init__(self) -> None:
         for setting in _CHECKED:
@@ -138,7 +152,7 @@ class LinkParams:
         bw = _finite("bandwidth_hz", self.bandwidth_hz)
         if bw not in (20e6, 40e6):
             raise ValueError(f"bandwidth_hz: 802.11n supports 20e6 or 40e6 Hz, got {bw}")
-        for name in ("short_guard_interval", "minstrel_aggregate_samples"):
+        for name in ("short_guard_interval", "minstrel_aggregate_samples", "addba_setup"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name}: expected a bool")
         if self.spatial_streams not in (1, 2) or isinstance(self.spatial_streams, bool):
@@ -452,6 +466,8 @@ class Link:
             self._init_sample_table(p.minstrel_sample_columns),
         )
         _core.minstrel_init(self._minstrel, 0.0)
+        self._addba_pending = (p.addba_setup and self._manager_kind == _core.MGR_MINSTREL
+                               and self.offered_load_mbps > 0)
         # the kernel's arguments as plain tuples (fast to type; the kernel names them again)
         self._grids_t = _core.plain(self._grids)
         self._table_t = _core.plain(self._table)
@@ -498,6 +514,65 @@ class Link:
                     new = (new + 1) % n
                 table[new, col] = i
         return table
+
+    def _set_up_block_ack(self, ch: _core.Channel, counters: np.ndarray, hist: np.ndarray) -> None:
+        """The exchanges before the first A-MPDU, as ns-3 3.44 (``LinkParams.addba_setup``).
+
+        Timing as ns-3's reference runs show it: OnOffApplication's first packet comes one
+        packet interval after the start, the backoff drawn at t = 0 counts down from AIFS, so
+        the first access is at AIFS + max(backoff, slots to the first packet) slots and finds
+        ``1 + (access - first packet) // interval`` packets. One packet: it goes alone with a
+        normal Ack. Then the ADDBA Request and its Ack (reported to Minstrel-HT as a success on
+        its current rate), the peer's ADDBA Response and its Ack. The MAC clock continues from
+        there; the kernel's next access starts a fresh backoff.
+        """
+        ms = self._mac.state[0]
+        mc = self._mac.cfg[0]
+        tab = self._table
+        m = self._minstrel
+        st = m.station[0]
+        slot = float(mc["slot_s"])
+        sifs = float(mc["sifs_s"])
+        aifs = float(mc["aifs_s"])
+        interval = float(mc["arrival_interval_s"])
+        u = self._uniforms
+        pos = int(ms["rng_pos"])
+        backoff = int(ms["backoff"])
+        access = aifs + slot * max(backoff, math.ceil((interval - aifs) / slot - 1e-9))
+        t = access
+        if 1 + int((access - interval) // interval) == 1:
+            rate = int(st["txrate"])
+            c = int(tab.control_index[rate])
+            ok = bool(ch.detected[0]) and u[pos] < ch.p_header_ok[0] * ch.p_mpdu_ok[0, rate] \
+                and u[pos + 1] < ch.p_control_ok[0, c]
+            pos += 2
+            t += tab.single_s[rate] + sifs
+            out = counters[0]
+            out["exchanges"] += 1
+            out["data_ppdus"] += 1
+            out["mpdus_sent"] += 1
+            hist[rate] += 1
+            if ok:
+                t += tab.ack_s[rate]
+                _core._report_data_ok(m, t)
+                out["delivered_bytes"] += self.packet_bytes
+                out["delivered_mpdus"] += 1
+                ms["t_arrival"] += interval  # that packet left: the kernel's queue starts later
+            else:
+                t += slot + float(mc["timeout_extra_s"])
+                _core._report_data_failed(m)
+            t += aifs + slot * int(u[pos] * (int(ms["cw"]) + 1))
+            pos += 1
+        addba = phy.dsss_duration_s(d.ADDBA_FRAME_BYTES)
+        ack = phy.dsss_duration_s(d.ACK_BYTES)
+        t += addba + sifs
+        if ch.detected[0]:
+            t += ack
+            _core._report_data_ok(m, t)  # the ADDBA Request's Ack, booked on st.txrate
+            t += aifs + addba + sifs + ack  # the peer's ADDBA Response and its Ack
+        ms["t_next"] = t
+        ms["backoff"] = int(u[pos] * (int(ms["cw"]) + 1))
+        ms["rng_pos"] = pos + 1
 
     # ---- public API ----------------------------------------------------------------------
     @property
@@ -555,6 +630,9 @@ class Link:
         t1 = t0 + dist.size * dt
         counters = np.zeros(1, _core.COUNTERS)
         hist = np.zeros(len(self._rate_list), dtype=np.int64)
+        if self._addba_pending:
+            self._addba_pending = False
+            self._set_up_block_ack(_core.Channel(*channel), counters, hist)
         while True:
             done = _core.run_link(
                 t0, t1, dt, channel, self._table_t, self._mac_t, self._minstrel_t,

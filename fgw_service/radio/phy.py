@@ -118,6 +118,11 @@ def non_ht_duration_s(frame_bytes: int, rate_bps: float) -> float:
     return d.NON_HT_PREAMBLE_S + n_sym * d.OFDM_SYMBOL_S + d.SIGNAL_EXTENSION_2_4GHZ_S
 
 
+def dsss_duration_s(frame_bytes: int, rate_bps: float = d.DSSS_RATE_BPS) -> float:
+    """DSSS PPDU duration with the long PLCP preamble and header (192 us), s."""
+    return d.DSSS_LONG_PLCP_S + 8 * frame_bytes / rate_bps
+
+
 #: ERP-OFDM rates -> (MCS-equivalent for the tables, bits per symbol, code rate).
 _OFDM_EQUIV = {6e6: (0, 1, (1, 2)), 12e6: (1, 2, (1, 2)), 24e6: (3, 4, (1, 2))}
 

@@ -202,3 +202,38 @@ def test_expired_retransmissions_book_phantom_successes_on_sample_rates():
     with_lifetime = mcs2_successes(0.5)
     assert 2 <= sum(v > 0 for v in with_lifetime) <= 10, with_lifetime
     assert mcs2_successes(0.0) == [0] * 12
+
+
+def test_addba_setup_books_the_addba_ack_on_the_sample_rate():
+    """``addba_setup``: ns-3's start (docs/radio.md, "Steps": the climb after 900 -> 400 m).
+
+    At 900 m with 20 dBm at 2.412 GHz (SNR 14.8 dB) MCS 5-7 cannot deliver a 1466-byte MPDU.
+    With the set-up, the first packet goes alone when it is the only one queued at the first
+    access (it gets through at MCS 0), and the ADDBA Request's Ack is booked as a success on the sample rate FindRate then picks: a
+    random rate, so some runs start with a success on MCS 5-7 and its attempt, which no frame
+    at that rate made. Without it the first milliseconds book nothing there.
+    """
+    p = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9, min_rssi_dbm=-82.0)
+
+    delivered = []
+
+    def first_reports(addba: bool) -> list[tuple[int, ...]]:
+        out = []
+        for seed in range(24):
+            link = Link(p.replace(addba_setup=addba), seed=seed)
+            rep = link.advance([900.0], 0.004)  # before the first statistics update
+            r = link._minstrel.rates
+            out.append(tuple(int(x) for x in r["successes"] + r["success_hist"]))
+            if addba:
+                delivered.append(rep.mpdus_delivered)
+        return out
+
+    with_setup = first_reports(True)
+    phantom = [s for s in with_setup if sum(s[5:]) > 0]
+    assert 1 <= len(phantom) <= 12, with_setup
+    assert all(sum(s[5:]) == 1 for s in phantom)  # one success: the ADDBA's Ack
+    # the lone first packet in most runs (ns-3: 17 of 20), the ADDBA Request first in the others
+    assert 12 <= sum(n >= 1 for n in delivered) < 24, delivered
+    assert all(sum(s[5:]) == 0 for s in first_reports(False))
+    with pytest.raises(TypeError, match="addba_setup"):
+        LinkParams(addba_setup=1)  # type: ignore[arg-type]

@@ -22,16 +22,19 @@ from __future__ import annotations
 
 import csv
 import re
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fgw_service.policy.replay import fisher_exact
 from fgw_service.radio import Link
 from fgw_service.radio.calibration import (
     COVERAGE_MBPS,
     STALL_FRACTION,
     STEP_TIME_FACTOR,
+    Reference,
     compare_curve,
     compare_static,
     compare_step,
@@ -41,7 +44,8 @@ from fgw_service.radio.calibration import (
     tolerance_mbps,
 )
 from fgw_service.radio.relay import RelayChain
-from fgw_service.radio.sweep import curve
+from fgw_service.radio.sweep import curve, step, time_to_fraction
+from tests.radio.test_dead_links import wilson_interval
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "ns3"
 REFS = find_references(DATA)
@@ -125,34 +129,169 @@ def test_static_multi_run_within_target(ref):
 #: a run "stays locked" at MCS 1 after the 950 -> 550 m step when its last 10 s average below
 #: this (MCS 1 gives 11.3 Mbit/s, MCS 2 17.0)
 LOCKED_BELOW_MBPS = 14.0
+#: the 950 -> 550 m step at the paper's settings, RngRun 1-20 and 21-60 (the same command)
+PAPER_STEP_REFS = ("step_improve_yans_16dbm_5150_nopd_20runs",
+                   "step_improve_yans_16dbm_5150_nopd_runs21-60")
+#: model seeds of the paper step
+PAPER_STEP_SEEDS = 100
 
 
-def test_lock_in_after_the_paper_step_as_often_as_in_ns3():
+def _paper_step_ns3() -> tuple[list[bool], list[bool], dict[str, float], Reference]:
+    """Per ns-3 run of the paper step: stalled before the step (a second that carried less than
+    COVERAGE_MBPS: the BlockAckReq stall of "Links that die"), locked after it."""
+    stalled: list[bool] = []
+    locked: list[bool] = []
+    for name in PAPER_STEP_REFS:
+        ref = read_reference(DATA / f"{name}.csv")
+        a = {k: float(v) for k, v in re.findall(r"--(fromM|toM|atS|seconds|binS)=([-\d.]+)",
+                                                ref.command)}
+        assert a["binS"] == 1.0
+        for k in (k for k in ref.rows[0] if k.startswith("mbps_run")):
+            stalled.append(min(r[k] for r in ref.rows if r["t_start_s"] < a["atS"])
+                           < COVERAGE_MBPS)
+            locked.append(sum(r[k] for r in ref.rows[-10:]) / 10 < LOCKED_BELOW_MBPS)
+    return stalled, locked, a, ref
+
+
+@cache
+def _paper_step_model(bar_retry_limit: int, addba_setup: bool = False
+                      ) -> tuple[list[bool], list[bool]]:
+    """The same per seed for the model, 1 s bins as the references."""
+    _, _, a, ref = _paper_step_ns3()
+    params = ref.params.replace(bar_retry_limit=bar_retry_limit, addba_setup=addba_setup)
+    stalled: list[bool] = []
+    locked: list[bool] = []
+    for seed in range(PAPER_STEP_SEEDS):
+        link = Link(params, error_model=ref.error_model, seed=seed)
+        before = [link.advance(np.full(10, a["fromM"]), 0.1).throughput_mbps
+                  for _ in range(round(a["atS"]))]
+        link.advance(np.full(round(10 * (a["seconds"] - a["atS"] - 10)), a["toM"]), 0.1)
+        last = link.advance(np.full(100, a["toM"]), 0.1).throughput_mbps
+        stalled.append(min(before) < COVERAGE_MBPS)
+        locked.append(last < LOCKED_BELOW_MBPS)
+    return stalled, locked
+
+
+def test_paper_step_references_hold_60_runs_of_one_command():
+    stalled, locked, _, _ = _paper_step_ns3()
+    assert len(locked) == 60
+    commands = {re.sub(r" --(run|runs|out)=\S+", "", read_reference(DATA / f"{n}.csv").command)
+                for n in PAPER_STEP_REFS}
+    assert len(commands) == 1, commands
+
+
+@pytest.mark.parametrize("addba_setup", [False, True], ids=["agreement_at_t0", "addba_setup"])
+def test_lock_in_after_the_paper_step_as_often_as_in_ns3(addba_setup):
     """950 m -> 550 m at the paper's settings: the share of runs that stay at MCS 1.
 
     The lock comes from MCS 2's success history at 950 m, which ns-3 builds by booking the
     BlockAck of an MCS 1 A-MPDU against a sample rate that ReportFinalDataFailed (an expired
-    retransmission) has just chosen (docs/radio.md, "Steps"). ns-3 runs that stalled before the
-    step (seconds without delivery: the BlockAckReq stall the model does not reproduce) never
-    lock and are left out.
+    retransmission) has just chosen (docs/radio.md, "Steps"). About half of ns-3's runs stall
+    at 950 m before the step (a BlockAckReq that never gets through, "Links that die"), and a
+    run that stalled rarely locks. With the BlockAckReq never given up, as ns-3
+    (``bar_retry_limit=0``), the model's shares -- locked, stalled, locked among each -- are
+    ns-3's: within the 95 % Wilson interval of its 60 runs, and Fisher's test finds no
+    difference among the stalled nor among the other runs; with the Block Ack agreement set up
+    as ns-3 does (``addba_setup``, the climb after 900 -> 400 m below) as without.
     """
-    ref = read_reference(DATA / "step_improve_yans_16dbm_5150_nopd_20runs.csv")
-    a = {k: float(v) for k, v in re.findall(r"--(fromM|toM|atS|seconds)=([-\d.]+)", ref.command)}
+    stalled, locked, _, _ = _paper_step_ns3()
+    m_stalled, m_locked = _paper_step_model(0, addba_setup)
+    for ns3, model in ((locked, m_locked), (stalled, m_stalled)):
+        lo, hi = wilson_interval(sum(ns3), len(ns3))
+        share = sum(model) / len(model)
+        assert lo <= share <= hi, (sum(ns3), len(ns3), round(lo, 3), round(hi, 3), share)
+    for cond in (True, False):
+        n_lock = sum(lk for st, lk in zip(stalled, locked, strict=True) if st == cond)
+        n = sum(st == cond for st in stalled)
+        m_lock = sum(lk for st, lk in zip(m_stalled, m_locked, strict=True) if st == cond)
+        m = sum(st == cond for st in m_stalled)
+        assert n >= 10 and m >= 10, (cond, n, m)
+        p = fisher_exact(n_lock, n - n_lock, m_lock, m - m_lock)
+        assert p > 0.05, ("stalled" if cond else "alive", n_lock, n, m_lock, m, p)
+
+
+def test_lock_in_after_the_paper_step_with_the_default_blockackreq_limit():
+    """With the default BlockAckReq limit (given up after 7) no model run stalls, and it locks as
+    often as ns-3's runs that did not stall (docs/radio.md, "Steps": why the default locks
+    more often than ns-3 as a whole)."""
+    stalled, locked, _, _ = _paper_step_ns3()
+    m_stalled, m_locked = _paper_step_model(7)
+    assert not any(m_stalled)
+    alive = [lk for st, lk in zip(stalled, locked, strict=True) if not st]
+    lo, hi = wilson_interval(sum(alive), len(alive))
+    share = sum(m_locked) / len(m_locked)
+    assert lo <= share <= hi, (sum(alive), len(alive), round(lo, 3), round(hi, 3), share)
+    # and it is not ns-3's share over all runs, stalled ones included
+    lo_all, hi_all = wilson_interval(sum(locked), len(locked))
+    assert share > hi_all, (share, hi_all)
+
+
+#: the 900 -> 400 m step (MCS 4 -> MCS 7) at 20 dBm and Friis 2.412 GHz, 20 ns-3 runs
+CLIMB_REF = "step_improve_900_400_20dbm_2412_20runs"
+#: model seeds of the climb
+CLIMB_SEEDS = 40
+
+
+def _climb_ref() -> tuple[Reference, dict[str, float], list[str]]:
+    ref = read_reference(DATA / f"{CLIMB_REF}.csv")
+    a = {k: float(v) for k, v in re.findall(r"--(fromM|toM|atS|seconds|binS)=([-\d.]+)",
+                                            ref.command)}
+    assert (a["fromM"], a["toM"], a["binS"]) == (900.0, 400.0, 0.1)
     keys = [k for k in ref.rows[0] if k.startswith("mbps_run")]
-    before = [r for r in ref.rows if r["t_start_s"] < a["atS"]]
-    judged = [k for k in keys if min(r[k] for r in before) >= COVERAGE_MBPS]
-    assert len(judged) >= 10
-    ns3_locked = sum(sum(r[k] for r in ref.rows[-10:]) / 10 < LOCKED_BELOW_MBPS
-                     for k in judged) / len(judged)
-    finals = []  # per run: the mean of the last 10 s of the reference's 30 s
-    for seed in range(40):
-        link = Link(ref.params, error_model=ref.error_model, seed=seed)
-        link.advance(np.full(round(10 * a["atS"]), a["fromM"]), 0.1)
-        link.advance(np.full(round(10 * (a["seconds"] - a["atS"] - 10)), a["toM"]), 0.1)
-        finals.append(link.advance(np.full(100, a["toM"]), 0.1).throughput_mbps)
-    model_locked = sum(v < LOCKED_BELOW_MBPS for v in finals) / len(finals)
-    # binomial shares of 12-20 and 40 runs: a standard deviation of at most 0.16 together
-    assert abs(model_locked - ns3_locked) <= 0.25, (ns3_locked, model_locked)
+    assert len(keys) >= 20
+    return ref, a, keys
+
+
+@cache
+def _climb_model(addba_setup: bool, seeds: int) -> list[list[tuple[float, float]]]:
+    ref, a, _ = _climb_ref()
+    params = ref.params.replace(addba_setup=addba_setup)
+    return [step(params, a["fromM"], a["toM"], a["atS"], a["seconds"], a["binS"],
+                 rate_manager=ref.rate_manager, error_model=ref.error_model, seed=seed)
+            for seed in range(1, seeds + 1)]
+
+
+@pytest.mark.parametrize("addba_setup", [False, True], ids=["agreement_at_t0", "addba_setup"])
+def test_median_time_to_90_percent_after_the_900_400_m_step_within_factor(addba_setup):
+    """Issue 14's figure: the median over runs of the time to 90 % of each run's own new level
+    after 900 -> 400 m, within a factor 1.5 of ns-3's (20 runs; the model 40 seeds)."""
+    ref, a, keys = _climb_ref()
+    ns3 = [time_to_fraction([(r["t_start_s"], r[k]) for r in ref.rows], a["atS"]) for k in keys]
+    model = [time_to_fraction(rows, a["atS"]) for rows in _climb_model(addba_setup, CLIMB_SEEDS)]
+    # floored at one bin, as compare_step
+    n_med = max(float(np.median(ns3)), a["binS"])
+    m_med = max(float(np.median(model)), a["binS"])
+    ratio = m_med / n_med
+    assert 1 / STEP_TIME_FACTOR <= ratio <= STEP_TIME_FACTOR, (n_med, m_med, ratio)
+
+
+#: a run of the climb settled on MCS 6 (52.3 Mbit/s) instead of MCS 7 (58.1) when its last 5 s
+#: average below this
+MCS6_BELOW_MBPS = 55.0
+#: model seeds for the share of MCS 6 locks
+MCS6_SEEDS = 100
+
+
+def test_lock_at_mcs6_after_the_900_400_m_step_comes_from_the_addba_setup():
+    """3 of ns-3's 20 runs settle on MCS 6 after 900 -> 400 m: those whose ADDBA Request's Ack
+    ns-3 books on MCS 7, a sample rate that never carried it (docs/radio.md, "Steps"). With the
+    agreement set up as ns-3 does (``addba_setup``) the model's share is within the 95 % Wilson
+    interval of ns-3's; with the agreement taken as established at t = 0 (the default) no run
+    locks there, below the interval: a gap of the default, strict so that closing it shows."""
+    ref, a, keys = _climb_ref()
+    last = [r for r in ref.rows if r["t_start_s"] >= a["seconds"] - 5 - 1e-9]
+    ns3 = [sum(r[k] for r in last) / len(last) < MCS6_BELOW_MBPS for k in keys]
+    lo, hi = wilson_interval(sum(ns3), len(ns3))
+    assert sum(ns3) >= 2, sum(ns3)
+    shares = {}
+    for addba in (False, True):
+        runs = _climb_model(addba, MCS6_SEEDS)
+        levels = [float(np.mean([v for t, v in rows if t >= a["seconds"] - 5 - 1e-9]))
+                  for rows in runs]
+        assert all(v > 50.0 for v in levels), min(levels)  # MCS 6 or 7, never lower
+        shares[addba] = sum(v < MCS6_BELOW_MBPS for v in levels) / len(levels)
+    assert lo <= shares[True] <= hi, (sum(ns3), len(ns3), round(lo, 3), round(hi, 3), shares)
+    assert shares[False] < lo, (round(lo, 3), shares)
 
 
 RELAYS = sorted(DATA.glob("relay_*.csv"))

@@ -142,6 +142,11 @@ JOBS: tuple[Job, ...] = (
         ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--fromM=950", "--toM=550",
          "--atS=10", "--seconds=30", "--binS=1", "--runs=20"),
         "paper settings: step 950 m -> 550 m at t=10 s, 20 runs"),
+    Job("step_improve_yans_16dbm_5150_nopd_runs21-60",
+        ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--fromM=950", "--toM=550",
+         "--atS=10", "--seconds=30", "--binS=1", "--run=21", "--runs=40"),
+        "paper settings: step 950 m -> 550 m at t=10 s, RngRun 21-60 (with the 20-run file: "
+        "60 runs of the lock share)"),
     Job("path_707_520_yans_nopd",
         ("--mode=step", "--minRssiDbm=none", "--errorModel=yans", "--path=0:707,5:707,23.7:520",
          "--seconds=45", "--binS=1", "--runs=20"),
@@ -193,6 +198,11 @@ JOBS: tuple[Job, ...] = (
                                     "--fromM=900", "--toM=300", "--atS=10", "--seconds=25",
                                     "--binS=0.1", "--runs=5"),
         "step 900 m -> 300 m at t=10 s, 20 dBm, Friis 2.412 GHz, MinimumRssi -82, 5 runs"),
+    Job("step_improve_900_400_20dbm_2412_20runs",
+        ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9", "--fromM=900",
+         "--toM=400", "--atS=10", "--seconds=25", "--binS=0.1", "--runs=20"),
+        "step 900 m -> 400 m at t=10 s (MCS 4 -> MCS 7), 20 dBm, Friis 2.412 GHz, MinimumRssi "
+        "-82, 20 runs (the median time to 90 %)"),
     Job("step_degrade_20dbm_2412", ("--mode=step", "--txPowerDbm=20", "--friisFrequencyHz=2.412e9",
                                     "--fromM=300", "--toM=900", "--atS=10", "--seconds=25",
                                     "--binS=0.1", "--runs=5"),
