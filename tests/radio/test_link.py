@@ -209,9 +209,9 @@ def test_addba_setup_books_the_addba_ack_on_the_sample_rate():
 
     At 900 m with 20 dBm at 2.412 GHz (SNR 14.8 dB) MCS 5-7 cannot deliver a 1466-byte MPDU.
     With the set-up, the first packet goes alone when it is the only one queued at the first
-    access (it gets through at MCS 0), and the ADDBA Request's Ack is booked as a success on the sample rate FindRate then picks: a
-    random rate, so some runs start with a success on MCS 5-7 and its attempt, which no frame
-    at that rate made. Without it the first milliseconds book nothing there.
+    access (it gets through at MCS 0), and the ADDBA Request's Ack is booked as a success on
+    the sample rate FindRate then picks: a random rate, so some runs start with a success on
+    MCS 5-7 and its attempt, which no frame at that rate made. Without it the first milliseconds book nothing there.
     """
     p = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9, min_rssi_dbm=-82.0)
 
