@@ -211,7 +211,8 @@ def test_addba_setup_books_the_addba_ack_on_the_sample_rate():
     With the set-up, the first packet goes alone when it is the only one queued at the first
     access (it gets through at MCS 0), and the ADDBA Request's Ack is booked as a success on
     the sample rate FindRate then picks: a random rate, so some runs start with a success on
-    MCS 5-7 and its attempt, which no frame at that rate made. Without it the first milliseconds book nothing there.
+    MCS 5-7 and its attempt, which no frame at that rate made. Without it the first
+    milliseconds book nothing there.
     """
     p = LinkParams(tx_power_dbm=20.0, friis_frequency_hz=2.412e9, min_rssi_dbm=-82.0)
 
