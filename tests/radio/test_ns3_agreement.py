@@ -210,10 +210,10 @@ def test_lock_in_after_the_paper_step_as_often_as_in_ns3(addba_setup):
         assert p > 0.05, ("stalled" if cond else "alive", n_lock, n, m_lock, m, p)
 
 
-def test_lock_in_after_the_paper_step_with_the_default_blockackreq_limit():
-    """With the default BlockAckReq limit (given up after 7) no model run stalls, and it locks as
-    often as ns-3's runs that did not stall (docs/radio.md, "Steps": why the default locks
-    more often than ns-3 as a whole)."""
+def test_lock_in_after_the_paper_step_with_the_blockackreq_given_up_after_7():
+    """With a BlockAckReq given up after 7 failures (``bar_retry_limit=7``, the model's default
+    when this was written) no model run stalls, and it locks as often as ns-3's runs that did
+    not stall (docs/radio.md, "Steps": why it locks more often than ns-3 as a whole)."""
     stalled, locked, _, _ = _paper_step_ns3()
     m_stalled, m_locked = _paper_step_model(7)
     assert not any(m_stalled)
