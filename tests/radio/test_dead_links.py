@@ -50,8 +50,9 @@ def test_static_references_cover_950_to_1400_m():
 #: Distances where the model's dead share misses ns-3's interval (docs/radio.md, "Links that
 #: die": the measured gap). Strict: the test fails as soon as the model meets the target there.
 DEAD_SHARE_GAPS = {
-    1050: "model dies in 1 % of runs, ns-3 in 5 of 20 (all within the first second)",
-    1250: "model dies in 26 % of runs, ns-3 in 1 of 20",
+    1050: "model dies in 1 % of runs, ns-3 in 5 of 20 (all within the first second); with the "
+          "Block Ack agreement set up as ns-3 does (addba_setup=True) 23 %: within",
+    1250: "model dies in 26 % of runs, ns-3 in 1 of 20; with addba_setup=True 16 %: within",
 }
 
 
@@ -83,6 +84,23 @@ def test_dead_share_within_ns3s_95_percent_interval(path):
     assert lo <= model_dead <= hi, (f"{sa.distance_m:g} m: model dead {model_dead:.2f}, ns-3 "
                                     f"{ns3_dead}/{len(sa.ns3_levels_mbps)} (95 %: {lo:.2f}-"
                                     f"{hi:.2f})")
+
+
+@pytest.mark.parametrize("distance", sorted(DEAD_SHARE_GAPS))
+def test_the_addba_setup_closes_the_dead_share_gaps(distance):
+    """What the gaps come from: the first milliseconds. ns-3 sets the Block Ack agreement up
+    before the first A-MPDU and books the ADDBA Request's Ack on the sample rate Minstrel-HT has
+    just picked (``LinkParams(addba_setup=True)``, docs/radio.md "Steps"): a phantom success
+    from t = 0, which step 1 of "what kills a link" needs. With it the model's dead share at
+    1,050 m and 1,250 m is inside ns-3's interval (the default, agreement at t = 0, misses)."""
+    ref = read_reference(DATA / f"static_yans_16dbm_5150_nopd_{distance}m_20runs.csv")
+    sa = compare_static(replace(ref, params=ref.params.replace(addba_setup=True)),
+                        runs=MODEL_RUNS)
+    ns3_dead = sum(v < DEAD_MBPS for v in sa.ns3_levels_mbps)
+    lo, hi = wilson_interval(ns3_dead, len(sa.ns3_levels_mbps))
+    model_dead = float(np.mean([v < DEAD_MBPS for v in sa.model_levels_mbps]))
+    assert lo <= model_dead <= hi, (distance, model_dead, lo, hi)
+    assert abs(sa.model_mean_mbps - sa.ns3_mean_mbps) <= tolerance_mbps(sa.ns3_mean_mbps)
 
 
 def test_the_dead_share_is_right_over_the_whole_band():
