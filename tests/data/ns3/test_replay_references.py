@@ -42,11 +42,15 @@ POINTS = 3.0
 #: (scenario, method) -> why the model misses the target there (measured on these files)
 KNOWN_GAPS: dict[tuple[str, str, str], str] = {
     ("two_faps", "policy", "mean"): (
-        "on the policy's flights (seeds 0-2, one path) the model replayed reaches 80.9 % of its "
-        "fresh oracle, ns-3 60.9 % (+20.0 points): in ns-3 one run of five stalls the FAP2 flow "
-        "at 0 Mbit/s for its last 20 s (the BlockAckReq stall the model does not have, "
-        "docs/ns3-reference.md) and the other four hold the Backhaul link at HT MCS 2 (8.55 "
-        "Mbit/s per FAP), which the model does in 37 of 60 runs (Fisher p 0.64)"
+        "on the policy's flights (seeds 0-2, one path) the model replayed reaches 56.9 % of its "
+        "fresh oracle, ns-3 60.9 % (-3.9 points; +20.0 before the BlockAckReq was never given "
+        "up, issue 18). The stall now agrees: the model's min flow is dead (below 0.1 "
+        "Mbit/s) in 9 of 60 replays, ns-3's in 1 of 5; and 37 of 60 hold the Backhaul link at "
+        "HT MCS 2 against ns-3's 4 of "
+        "5 (Fisher p 0.64). What is left: 25 of the model's 60 end at 3.9-7.6 Mbit/s where "
+        "ns-3's four live runs sit at 8.55, the FAP hops starting to die in the MaxDelay "
+        "regime, which the model's hops enter because they are offered their flow's 70 Mbit/s "
+        "while ns-3's FGW forwards about 8.5 (docs/radio.md, 'Links that die')"
     ),
 }
 
