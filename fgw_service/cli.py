@@ -136,18 +136,23 @@ def _train_seeds(args: argparse.Namespace) -> int:
                 line += [flag, str(value)]
         return line
 
-    table = train_seeds(
-        scenario,
-        out,
-        args.seeds,
-        timesteps=args.timesteps,
-        n_envs=args.n_envs,
-        resume=args.resume,
-        backend=_backend(args),
-        progress=_job_bar(args, "seeds", "train"),
-        command=command,
-        seed_command=seed_command,
-    )
+    backend = _backend(args)
+    progress = _job_bar(args, "seeds", "train", len(args.seeds))
+    try:
+        table = train_seeds(
+            scenario,
+            out,
+            args.seeds,
+            timesteps=args.timesteps,
+            n_envs=args.n_envs,
+            resume=args.resume,
+            backend=backend,
+            progress=progress,
+            command=command,
+            seed_command=seed_command,
+        )
+    finally:
+        progress.close()
     for row in table["seeds"]:
         mark = "  <- selected" if row["seed"] == table["selected_seed"] else ""
         print(f"seed {row['seed']}: validation {row['mean_last20s_min_mbps']:.2f} Mbit/s{mark}")
@@ -179,21 +184,22 @@ def _backend(args: argparse.Namespace):
         raise UsageError(f"--ray: {exc}") from None
 
 
-def _job_bar(args: argparse.Namespace, unit: str, label: str) -> Callable[[str, int, int], None]:
-    """A progress callback for a run of jobs, shown as a bar (nothing with ``--quiet``)."""
+def _job_bar(
+    args: argparse.Namespace, unit: str, label: str, total: int
+) -> Callable[[str, int, int], None]:
+    """A progress callback for a run of ``total`` jobs, shown as a bar from the start (nothing
+    with ``--quiet``): the jobs done, the time spent and the time left, the last job's name."""
     from fgw_service.progress import Bar, Progress
 
     bar = Progress() if args.quiet else Bar()
-    started: list[int] = []
+    bar.start(total, unit, label=label)
 
     def progress(name: str, done: int, total: int) -> None:
-        if not started:
-            started.append(total)
-            bar.start(total, unit, label=label)
         bar.advance(note=name)
         if done >= total:
             bar.close()
 
+    progress.close = bar.close  # type: ignore[attr-defined]  # on an error before the end
     return progress
 
 
@@ -329,19 +335,22 @@ def _evaluate_suite(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     length = "steady" if args.length_s is None else args.length_s
     backend = _backend(args)
-    progress = _job_bar(args, "jobs", "suite")
+    progress = _job_bar(args, "scenarios", "suite", len(files))
 
-    suite = evaluate_suite(
-        files,
-        args.out,
-        seeds,
-        length_s=length,
-        methods=args.methods,
-        policy_path=False if args.no_policy else args.policy,
-        flown_oracle=False,
-        backend=backend,
-        progress=progress,
-    )
+    try:
+        suite = evaluate_suite(
+            files,
+            args.out,
+            seeds,
+            length_s=length,
+            methods=args.methods,
+            policy_path=False if args.no_policy else args.policy,
+            flown_oracle=False,
+            backend=backend,
+            progress=progress,
+        )
+    finally:
+        progress.close()
     for h, agg in suite["summary"].items():
         parts = [
             f"{m} {v['mean_fraction_of_oracle']:.1%} (worst {v['worst_fraction_of_oracle']:.1%})"

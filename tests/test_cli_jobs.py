@@ -133,7 +133,10 @@ def test_a_suite_evaluation_shows_a_progress_bar(tmp_path, monkeypatch, capsys) 
         files[-1].parent.mkdir(exist_ok=True)
         files[-1].write_text((CONFIGS / "asymmetric.yaml").read_text(encoding="utf-8"))
 
+    before: list[str] = []
+
     def fake(paths, out, seeds, progress=None, **_kw):
+        before.append(capsys.readouterr().err)  # what shows before the first job finishes
         for k, path in enumerate(paths, start=1):
             progress(path.stem, k, len(paths))
         return {"summary": {}}
@@ -142,4 +145,5 @@ def test_a_suite_evaluation_shows_a_progress_bar(tmp_path, monkeypatch, capsys) 
     args = ["evaluate", "--suite", str(tmp_path / "suite"), "--out", str(tmp_path / "out")]
     assert main(args) == 0
     err = capsys.readouterr().err
+    assert "0/3" in before[0] and "scenarios" in before[0]  # the bar is up from the start
     assert "3/3" in err and "100%" in err and "s2" in err
