@@ -42,7 +42,13 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from fgw_service.jobs import InlineBackend, JobReport, ProcessBackend, RayBackend  # noqa: E402
+from fgw_service.jobs import (  # noqa: E402
+    InlineBackend,
+    JobReport,
+    ProcessBackend,
+    RayBackend,
+    prepare,
+)
 from fgw_service.policy.scenarios import HELDOUT_SEED, generate  # noqa: E402
 from fgw_service.policy.suite import evaluate_suite  # noqa: E402
 
@@ -55,6 +61,9 @@ class Recording:
 
     def __init__(self, inner) -> None:
         self.inner, self.name, self.report = inner, inner.name, JobReport()
+
+    def prepare(self, modules) -> None:
+        prepare(self.inner, modules)
 
     def run(self, jobs, progress=None) -> JobReport:
         self.report = self.inner.run(jobs, progress)

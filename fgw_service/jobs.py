@@ -44,6 +44,7 @@ __all__ = [
     "ProcessBackend",
     "RayBackend",
     "make_backend",
+    "prepare",
     "require_all",
     "run_jobs",
 ]
@@ -200,14 +201,22 @@ class ProcessBackend:
         self.start_method = start_method
         self._context = multiprocessing.get_context(start_method)
 
-    def _start(self, jobs: Sequence[Job]) -> None:
-        """Start the forkserver, if this process has none yet, with the jobs' modules loaded."""
+    def prepare(self, modules: Sequence[str]) -> None:
+        """Start the forkserver now, if this process has none yet, importing ``modules`` (and
+        this one) in the background while the driver goes on with its own work: a driver
+        that knows what its jobs will need calls this first, so that the workers' imports
+        overlap with its own instead of following them."""
         if self.start_method != "forkserver":
             return
         from multiprocessing import forkserver
 
-        self._context.set_forkserver_preload(_modules(jobs))  # read when the server starts
-        forkserver.ensure_running()
+        # read when the server starts; a running server keeps the modules it started with
+        self._context.set_forkserver_preload(sorted({__name__, *modules} - {"__main__"}))
+        forkserver.ensure_running()  # returns at once: the server imports on its own
+
+    def _start(self, jobs: Sequence[Job]) -> None:
+        """Start the forkserver, if this process has none yet, with the jobs' modules loaded."""
+        self.prepare(_modules(jobs))
 
     def run(self, jobs: Sequence[Job], progress: Progress | None = None) -> JobReport:
         _check(jobs)
@@ -337,6 +346,15 @@ def _path() -> list[str]:
     import sys
 
     return [p for p in sys.path if p and os.path.isdir(p)]
+
+
+def prepare(backend: Backend | None, modules: Sequence[str]) -> None:
+    """Tell ``backend`` which modules the coming jobs need, so that a process pool starts
+    loading them while the driver prepares the jobs (:meth:`ProcessBackend.prepare`); a
+    backend with nothing to prepare ignores it."""
+    start = getattr(backend, "prepare", None)
+    if start is not None:
+        start(modules)
 
 
 def make_backend(workers: int = 1, ray: str | bool | None = None) -> Backend:

@@ -136,13 +136,16 @@ def test_the_costliest_jobs_start_first_and_results_keep_their_names():
         assert set(report.seconds) == set(report.cpu_s) == set(report.results)
 
 
-def _fresh_driver(start_method: str) -> dict[str, bool]:
-    """A pool's first run in a fresh driver process (whose forkserver starts with it)."""
+def _fresh_driver(start_method: str, prepared: tuple[str, ...] = ()) -> dict[str, bool]:
+    """A pool's first run in a fresh driver process (whose forkserver starts with it, or when
+    the driver prepares the modules ``prepared``)."""
     code = (
-        "from fgw_service.jobs import Job, ProcessBackend, require_all\n"
+        "from fgw_service.jobs import Job, ProcessBackend, prepare, require_all\n"
         "from tests.test_jobs import loaded\n"
         f"pool = ProcessBackend(1, start_method={start_method!r})\n"
-        "job = Job('j', loaded, (['colorsys', 'tests.test_jobs'],), imports=('colorsys',))\n"
+        + (f"prepare(pool, {list(prepared)!r})\n" if prepared else "") +
+        "job = Job('j', loaded, (['colorsys', 'tests.test_jobs', 'wave'],),"
+        " imports=('colorsys',))\n"
         "import json; print(json.dumps(require_all(pool.run([job]))['j']))\n"
     )
     from tests.conftest import REPO
@@ -155,9 +158,14 @@ def _fresh_driver(start_method: str) -> dict[str, bool]:
 @pytest.mark.timeout(240)
 def test_forkserver_workers_start_with_the_jobs_modules_loaded():
     # forked from a server that imported them once: nothing left to import before the job
-    assert _fresh_driver("forkserver") == {"colorsys": True, "tests.test_jobs": True}
+    assert _fresh_driver("forkserver") == {"colorsys": True, "tests.test_jobs": True,
+                                           "wave": False}
     # a spawned worker imports the job's own module when it unpickles the job, nothing else
-    assert _fresh_driver("spawn") == {"colorsys": False, "tests.test_jobs": True}
+    assert _fresh_driver("spawn") == {"colorsys": False, "tests.test_jobs": True,
+                                      "wave": False}
+    # a driver that prepares the pool has the server load those modules before any job
+    assert _fresh_driver("forkserver", ("wave",)) == {"colorsys": False,
+                                                     "tests.test_jobs": True, "wave": True}
 
 
 def test_bad_arguments_name_the_parameter():

@@ -35,7 +35,7 @@ from typing import Any
 
 from fgw_service.atomic import atomic_save, atomic_write_text
 from fgw_service.config import Scenario, ValidationSettings
-from fgw_service.jobs import Backend, Job, run_jobs
+from fgw_service.jobs import Backend, Job, prepare, run_jobs
 
 __all__ = ["DEFAULT_VALIDATION", "SHIPPED_BACK", "seeds_table", "train_seed", "train_seeds"]
 
@@ -137,6 +137,7 @@ def train_seeds(
     none finished, :class:`~fgw_service.jobs.JobsFailed` names each."""
     from fgw_service.jobs import JobsFailed
 
+    prepare(backend, [__name__, "fgw_service.policy.train"])  # torch loads meanwhile
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("seeds: give at least one seed")

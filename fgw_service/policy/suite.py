@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from fgw_service.atomic import atomic_write_bytes, atomic_write_text
-from fgw_service.jobs import Backend, Job, require_all, run_jobs
+from fgw_service.jobs import Backend, Job, prepare, require_all, run_jobs
 from fgw_service.policy.baselines import BASELINES  # the best applicable one is the bar
 
 __all__ = ["evaluate_scenario_file", "evaluate_suite", "suite_table"]
@@ -236,6 +236,9 @@ def evaluate_suite(
     """Evaluate every scenario file; write ``suite.json``, ``suite.md`` and each scenario's
     ``metrics.json``; return the suite summary. ``policy_path``: a model for every scenario it
     fits, ``None`` for the shipped ones, ``False`` for none."""
+    # the pool's workers load the evaluation while this process checks the suite (and loads it)
+    prepare(backend, [__name__, "fgw_service.policy.evaluate",
+                      *(["fgw_service.policy.train"] if policy_path is not False else [])])
     if not files:
         raise ValueError("suite: no scenario files")
     if not seeds:
