@@ -27,10 +27,13 @@ The rule, decision by decision:
    cells and the same through a dip towards each peer first, and flies the best (the best
    open-loop flight, after which closed loop takes over).
 2. **Judge.** At the target, hovering, a link can be judged once its peer rests (the Backhaul
-   always, a FAP at its last waypoint); it is first judged ``patience_s`` after that, or
-   ``arrived_patience_s`` in a scenario where a FAP comes to rest by its own flight (a dip costs
-   the other links about a minute of lower throughput: a link gets time to climb on its own
-   first, and a FAP's link is still climbing when the FAP stops), later every ``recheck_s``.
+   always, a FAP at its last waypoint). It is first judged ``patience_s`` after that, and a
+   link whose FAP comes to rest by its own flight ``arrived_patience_s`` after the FAP arrives
+   (a FAP's link is still climbing when the FAP stops; a dip costs the other links about a
+   minute of lower throughput, so it gets time to climb on its own first); the Backhaul link
+   keeps ``patience_s`` even in such a scenario, so it can be freed while the FAPs still fly.
+   A link's first judgement comes as soon as it is due, not at the next recheck; later ones
+   every ``recheck_s``.
    Each judgement waits ``settle_s`` at the target, then averages each link's throughput over
    ``window_s``; a link is *locked* when it carries less than ``lock_fraction`` of its settled
    level at the distance flown.
@@ -42,7 +45,9 @@ The rule, decision by decision:
    at the target (two MCS steps up: deep enough for Minstrel-HT to leave its low rate), hold
    ``dip_hold_s``, come back, and judge again. A dip takes the other links further from their
    peers, and a link taken well past the far edge of its MCS band usually comes back a rate low
-   itself. So a dip takes no fine link more than ``knock_margin_m`` past its band edge where
+   itself. So a dip spares the fine links whose peers rest (a FAP still flying its plan comes to
+   rest by its own flight, and its link is judged after that whatever the FGW did meanwhile): it
+   takes none of them more than ``knock_margin_m`` past its band edge where
    another cell allows, and the controller *learns* a tighter limit: when a dip knocks a fine
    link down, the distance it went past its band edge becomes the limit for every later dip. Of
    the cells deep enough, the nearest within the limit is chosen; where none is, the deepest
@@ -122,6 +127,13 @@ class RelockSettings:
     #: 1000-1011, docs/policy.md)
     patience_s: float = 12.0
     arrived_patience_s: float = 40.0
+    #: step 2: ``arrived_patience_s`` only for the links of FAPs that arrive by their own flight
+    #: (off: for every link of such a scenario, the rule before issue 14's second round)
+    per_link_patience: bool = True
+    #: step 4: a dip spares only the links whose peers rest (off: every fine link)
+    spare_resting_only: bool = True
+    #: step 2: a link's first judgement as soon as it is due (off: at the next recheck)
+    judge_new_at_once: bool = True
     #: step 1: screen open-loop routes at all (off: straight to the best cell, closed loop only)
     plan: bool = True
     #: step 1: the plan screens routes to this many of the best cells, on these link seeds
@@ -222,6 +234,7 @@ class _State:
     #: learnt: how far past its band edge a dip may take a fine link
     knock_m: float = math.inf
     shallow_fails: int = 0  # shallow dips in a row that did not free their link
+    judged_once: set = field(default_factory=set)  # the links judged at least once
 
 
 class RelockController:
@@ -377,7 +390,11 @@ class RelockController:
             st.at_target_s = 0.0
         if judgeable:
             for i in judgeable:
-                wait = cfg.arrived_patience_s if self.flying_peers else cfg.patience_s
+                wait = cfg.patience_s
+                if self.peers[i] in self.flying_peers or (
+                    not cfg.per_link_patience and self.flying_peers
+                ):
+                    wait = cfg.arrived_patience_s
                 st.first_judge_s.setdefault(i, time_s + wait)
             st.at_target_s += self.dt_s
             if st.at_target_s > cfg.settle_s and link_mbps is not None:
@@ -386,7 +403,9 @@ class RelockController:
                 st.window.popleft()
             due = [i for i in judgeable if time_s >= st.first_judge_s[i]]
             full = len(st.window) * self.dt_s >= cfg.window_s - 1e-9
-            if due and full and time_s >= st.next_judge_s:
+            fresh = cfg.judge_new_at_once and any(i not in st.judged_once for i in due)
+            if due and full and (time_s >= st.next_judge_s or (fresh and st.fails == 0)):
+                st.judged_once.update(due)
                 self._judge(time_s, due)
                 if st.dip is not None:
                     return grid_action_towards(sp, st.dip.point, self.step_m)
@@ -513,7 +532,10 @@ class RelockController:
             return (float(self.objective(one)), -float(seen[i] / expected[i]))
 
         link = max(locked.tolist(), key=lift_alone)
-        point, shallow = self._dip_point(link, seen, expected, st.target)
+        spare = None
+        if cfg.spare_resting_only:
+            spare = set(st.judged)
+        point, shallow = self._dip_point(link, seen, expected, st.target, spare)
         st.dip = _Dip(link=link, point=point, before=seen, shallow=shallow)
         wait = 0.0
         if st.fails >= cfg.backoff_after:
@@ -538,6 +560,7 @@ class RelockController:
         measured: np.ndarray,
         expected: np.ndarray,
         target: tuple[float, float],
+        spare: set[int] | None = None,
     ) -> tuple[tuple[float, float], bool]:
         """Step 4: where to dip for ``link`` from ``target``: deep enough, taking no fine link
         further past its band edge than the limit where another cell allows; and whether it is
@@ -554,6 +577,7 @@ class RelockController:
                 j
                 for j in range(len(self.peers))
                 if j != link and measured[j] >= cfg.lock_fraction * expected[j]
+                and (spare is None or j in spare)
             ]
             past = self._past_edge(self.cells, expected)[:, fine].max(axis=1, initial=-math.inf)
         finally:

@@ -211,7 +211,9 @@ def test_after_a_dip_knocked_another_link_down_the_next_ones_spare_it():
 
 def test_links_get_more_patience_when_a_fap_arrives_by_its_own_flight():
     """Every peer resting from the start: a link is first judged ``patience_s`` after it can
-    be; with a FAP that comes to rest by its own flight, ``arrived_patience_s`` after."""
+    be. A link whose FAP comes to rest by its own flight waits ``arrived_patience_s`` after the
+    FAP's arrival (its link is still climbing when the FAP stops), and is judged then, not at the
+    next recheck; the Backhaul link, whose peer always rests, keeps ``patience_s``."""
     firsts = {}
     for kind, waypoints in (("static", None), ("flying", [{"t_s": 5.0,
                                                           "position_m": [1000.0, 500.0]}])):
@@ -226,4 +228,41 @@ def test_links_get_more_patience_when_a_fap_arrives_by_its_own_flight():
         firsts[kind] = [min(e["t_s"] for e in judged if i in e["judged"]) for i in (0, 1)]
     assert all(12.0 <= t < 25.0 for t in firsts["static"])
     backhaul, fap = firsts["flying"]
-    assert 40.0 <= backhaul < 55.0 and fap >= 5.0 + 40.0  # the FAP rests from t = 5 s
+    assert 12.0 <= backhaul < 25.0  # the Backhaul always rests: no extra patience
+    # the FAP rests from t = 5 s: first judged 40 s later, at once (the recheck would be later)
+    assert 5.0 + 40.0 <= fap < 5.0 + 40.0 + 5.0
+    assert fap - backhaul not in (20.0, 21.0)
+
+
+def test_a_dip_spares_only_links_whose_peers_rest():
+    """Peers 900 m apart on one line. With the FAP resting, the Backhaul link's dip is the
+    deepest that keeps the FAP link near its band (a shallower one); while the FAP still flies
+    to its rest, its link will be judged after it arrives, so the dip goes as deep as the
+    Backhaul link needs."""
+    curve = staircase([250, 350, 500, 750], [34.0, 25.0, 17.0, 11.3, 5.5])
+    dips = {}
+    for kind in ("resting", "flying"):
+        faps = [[900.0, 900.0] if kind == "flying" else [900.0, 500.0]]
+        s = two_link(faps)
+        if kind == "flying":
+            data = s.model_dump(mode="json", exclude_none=True)
+            data["nodes"][2]["waypoints"] = [{"t_s": 100.0, "position_m": [900.0, 500.0]}]
+            s = parse_scenario(data, source="t.yaml")
+        prior = SettledPrior([D, D], [curve, curve])
+        ctrl = RelockController(s, prior, RelockSettings(plan=False, patience_s=0.0))
+        flight = Flight(ctrl, start=(450.0, 500.0))
+
+        def feed(t, xy, curve=curve):
+            d_bh = float(np.hypot(xy[0], xy[1] - 500.0))
+            d_ap = float(np.hypot(xy[0] - 900.0, xy[1] - 500.0))
+            return [min(11.3, float(np.interp(d_bh, D, curve))),
+                    float(np.interp(d_ap, D, curve))]
+
+        flight.run(40, feed)
+        assert ctrl.target_m == (450.0, 500.0)
+        dips[kind] = next(e for e in ctrl.events if e.get("decision") == "dip")
+    x, y = dips["resting"]["dip_m"]
+    assert 250 < np.hypot(x, y - 500) <= 350  # a band up, not two
+    assert np.hypot(x - 900, y - 500) <= 550  # the FAP link within the margin past its edge
+    x, y = dips["flying"]["dip_m"]
+    assert np.hypot(x, y - 500) <= 250  # as deep as the Backhaul link needs
