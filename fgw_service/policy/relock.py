@@ -121,10 +121,10 @@ class RelockSettings:
     #: step 1: head for where the FAPs will rest this long before the last one arrives
     preposition_s: float = 120.0
     #: step 2: a link is first judged this long after it can be (at the target, its peer at
-    #: rest): ``patience_s`` when every peer rests from the start (the Backhaul, static FAPs),
-    #: ``arrived_patience_s`` when a FAP comes to rest by its own flight: its link is still
-    #: climbing when it stops, and judging early then cost more than it gained (seeds
-    #: 1000-1011, docs/policy.md)
+    #: rest): ``patience_s`` for a link whose peer rests from the start (the Backhaul, a
+    #: static FAP), ``arrived_patience_s`` for a link whose FAP comes to rest by its own
+    #: flight: its link is still climbing when it stops, and judging early then cost more than
+    #: it gained (tuning seeds, docs/policy.md)
     patience_s: float = 12.0
     arrived_patience_s: float = 40.0
     #: step 2: ``arrived_patience_s`` only for the links of FAPs that arrive by their own flight
