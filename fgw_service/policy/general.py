@@ -356,9 +356,12 @@ def model_mismatch(model, scenario: Scenario, name: str = "policy") -> str | Non
 
 
 def is_general_model(model) -> bool:
-    """Whether a loaded model observes the general observation (rather than one scenario's)."""
-    shape = getattr(model.observation_space, "shape", None)
-    return shape == (SIZE,) and bool(np.all(model.observation_space.low == LOW))
+    """Whether a loaded model observes the general observation (rather than one scenario's);
+    False for anything without an observation space (a controller, a test's stand-in)."""
+    space = getattr(model, "observation_space", None)
+    if getattr(space, "shape", None) != (SIZE,):
+        return False
+    return bool(np.all(np.asarray(space.low) == LOW))
 
 
 class GeneralPilot:

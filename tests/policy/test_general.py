@@ -169,6 +169,7 @@ def test_a_general_model_fits_any_scenario_with_its_slots() -> None:
     model = _Model()
     assert is_general_model(model)
     assert not is_general_model(_Model(size=9, low=-1.0, high=2.0))
+    assert not is_general_model(object())  # no observation space: not a general policy
     for name in ("asymmetric", "moving_fap", "two_faps"):
         assert model_mismatch(model, load_scenario(CONFIGS / f"{name}.yaml")) is None
     why = model_mismatch(model, _scenario(1600, 0, faps=4), name="policy general.zip")
