@@ -27,6 +27,7 @@ __all__ = [
     "LAST_S",
     "Controller",
     "baseline_controller",
+    "closed_loop_controller",
     "episode_length",
     "horizons",
     "policy_controller",
@@ -48,6 +49,24 @@ def policy_controller(model) -> Controller:
     def act(obs: np.ndarray, info: dict[str, Any]) -> int:
         action, _ = model.predict(obs, deterministic=True)
         return int(action)
+
+    return act
+
+
+def closed_loop_controller(decider) -> Controller:
+    """A controller around anything with the daemon's closed-loop seam,
+    ``decide(time_s, setpoint_m, positions_m, link_throughputs_mbps) -> action`` (``relock``,
+    a general policy's pilot): it reads those from the env's ``info``."""
+
+    def act(obs: np.ndarray, info: dict[str, Any]) -> int:
+        return int(
+            decider.decide(
+                float(info.get("time_s", 0.0)),
+                info["setpoint_m"],
+                info["positions_m"],
+                info.get("link_throughputs_mbps"),
+            )
+        )
 
     return act
 

@@ -399,15 +399,9 @@ def general_controller(scenario: Scenario, model):
     """An evaluation controller (``obs, info -> action``) flying the general ``model``'s greedy
     policy in ``scenario``: it ignores the scenario env's own observation and builds the general
     one from ``info``."""
+    from fgw_service.policy.episode import closed_loop_controller
+
     pilot = GeneralPilot(scenario, model)
-
-    def act(obs, info) -> int:
-        return pilot.decide(
-            float(info.get("time_s", 0.0)),
-            info["setpoint_m"],
-            info["positions_m"],
-            info.get("link_throughputs_mbps"),
-        )
-
+    act = closed_loop_controller(pilot)
     act.pilot = pilot
     return act

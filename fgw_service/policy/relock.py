@@ -604,17 +604,9 @@ def relock_controller(
 ):
     """An evaluation controller (``obs, info -> action``) around a fresh
     :class:`RelockController`, which it carries as ``.controller``."""
+    from fgw_service.policy.episode import closed_loop_controller
+
     ctrl = RelockController(scenario, prior, settings)
-
-    def act(obs, info) -> int:
-        return int(
-            ctrl.decide(
-                float(info.get("time_s", 0.0)),
-                info["setpoint_m"],
-                info["positions_m"],
-                info.get("link_throughputs_mbps"),
-            )
-        )
-
+    act = closed_loop_controller(ctrl)
     act.controller = ctrl
     return act
