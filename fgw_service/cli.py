@@ -67,7 +67,10 @@ def describe_scenario(scenario: Scenario) -> str:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     if is_general_config(args.config):
+        from fgw_service.policy.general import check_general_config
+
         config = load_general_config(args.config)
+        check_general_config(config)
         if args.format == "json":
             print(json.dumps(config.model_dump(mode="json"), indent=2))
         else:

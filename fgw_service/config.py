@@ -307,7 +307,8 @@ class GeneralSettings(_Strict):
     worker its own stream), with probability ``paper_share`` one of the paper's three; each
     episode ``length_s`` long (null: the scenario's steady-state horizon). Model selection flies
     ``validation_count`` scenarios drawn with ``validation_seed``. Neither seed may be the
-    held-out suite's (checked when training starts)."""
+    held-out suite's (``check`` and ``train`` refuse it:
+    ``fgw_service.policy.general.check_general_config``)."""
 
     scenario_seed: Annotated[int, Field(ge=0)] = 1
     paper_share: Annotated[float, Field(ge=0, le=1)] = 0.25
@@ -613,6 +614,11 @@ def _summarize(
         _describe(e) for e in errors
         if e["type"] not in ("extra_forbidden", "unexpected_keyword_argument")
     ]
+    if required and "general" in data and "nodes" not in data:
+        return (
+            "not a scenario: a general policy's training configuration (its general block); "
+            "train and check take it, docs/policy.md"
+        )
     if required and not any(k in data for k in required):
         keys = _first_few([str(k) for k in data], "keys")
         return (

@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from fgw_service.config import Scenario, load_scenario, parse_scenario
+from fgw_service.config import GeneralConfig, Scenario, load_scenario, parse_scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.rewards import balance_reward
 from fgw_service.topology import Topology, TopologyLink
@@ -53,6 +53,7 @@ __all__ = [
     "GeneralObservation",
     "GeneralPilot",
     "SnrPrior",
+    "check_general_config",
     "general_controller",
     "is_general_model",
     "model_mismatch",
@@ -228,6 +229,20 @@ class GeneralObservation:
             info["setpoint_m"],
             info.get("link_throughputs_mbps"),
         )
+
+
+def check_general_config(config: GeneralConfig) -> None:
+    """ValueError naming the key when a general configuration would train or select on the
+    held-out suite's seed (``check`` and ``train`` refuse it before any work)."""
+    from fgw_service.policy.scenarios import HELDOUT_SEED, training_seed_ok
+
+    g = config.general
+    for key, seed in (("scenario_seed", g.scenario_seed), ("validation_seed", g.validation_seed)):
+        if not training_seed_ok(seed):
+            raise ValueError(
+                f"general.{key}: {seed} is the held-out suite's seed ({HELDOUT_SEED}); nothing "
+                "may be trained or selected on it"
+            )
 
 
 def as_general(scenario: Scenario, length_s: float | None = None) -> Scenario:

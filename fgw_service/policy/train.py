@@ -185,6 +185,10 @@ def train(
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if isinstance(scenario, GeneralConfig):
+        from fgw_service.policy.general import check_general_config
+
+        check_general_config(scenario)  # never the held-out seed: refused before any output
     t = scenario.training
     timesteps = t.timesteps if timesteps is None else int(timesteps)
     seed = t.seed if seed is None else int(seed)

@@ -70,7 +70,7 @@ def test_the_observation_is_the_same_wherever_the_topology_sits() -> None:
     the FGW's distances to the venue's edges differ, by what moved."""
     near = _observe(_scenario(1000, 0), [30.0, 20.0, 10.0])
     far = _observe(_scenario(1600, 300), [30.0, 20.0, 10.0])
-    assert near.shape == far.shape == (SIZE,)
+    assert near.shape == far.shape == (SIZE,) and len(GeneralObservation.names()) == SIZE
     np.testing.assert_allclose(near[len(GLOBAL_NAMES):], far[len(GLOBAL_NAMES):], atol=1e-6)
     assert far[0] == pytest.approx(near[0] + 0.3)  # west edge 300 m further
     assert far[2] == pytest.approx(near[2] + 0.3)  # and the east edge too: 600 m wider venue
@@ -189,12 +189,25 @@ def test_the_pilot_flies_a_general_model_from_what_the_daemon_measures() -> None
     assert pilot.events == []
 
 
-def test_the_general_config_names_what_is_wrong(tmp_path) -> None:
+def test_the_general_config_names_what_is_wrong(tmp_path, capsys) -> None:
+    from fgw_service.cli import main
+    from fgw_service.config import GeneralSettings, load_scenario
+    from fgw_service.policy.train import train
+
     assert load_general_config(CONFIGS / "general.yaml").general.paper_share == 0.25
     bad = tmp_path / "g.yaml"
     bad.write_text("general: {scenario_seed: 5, validation_seed: 5}\n")
     with pytest.raises(ConfigError, match=r"g\.yaml.*validation_seed.*must differ"):
         load_general_config(bad)
+    bad.write_text(f"general: {{validation_seed: {HELDOUT_SEED}}}\n")
+    assert main(["check", str(bad)]) == 2  # refused before any training, by name
+    assert "general.validation_seed" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="general.scenario_seed.*held-out"):
+        train(load_general_config(bad).model_copy(update={"general": GeneralSettings(
+            scenario_seed=HELDOUT_SEED)}), tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(ConfigError, match="general policy's training configuration"):
+        load_scenario(CONFIGS / "general.yaml")  # evaluate, sweep, run say what it is
     bad.write_text("general: {paper_shar: 0.5}\n")
     with pytest.raises(ConfigError, match=r"paper_shar"):
         load_general_config(bad)
