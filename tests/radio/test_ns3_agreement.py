@@ -421,7 +421,7 @@ def _multi_relay_units() -> list[tuple[str, tuple[float, float], str]]:
     out = []
     for stem in sorted(set(MULTI_RUN_RELAYS.values())):
         if not (DATA / f"{stem}.csv").exists():
-            continue  # test_the_multi_run_references_exist fails
+            continue  # test_static_references_exist_for_the_multi_run_points fails
         _, rows = _relay_rows(DATA / f"{stem}.csv")
         for pos in sorted({(r["fgw_x_m"], r["fgw_y_m"]) for r in rows}):
             d = next(r for r in rows if (r["fgw_x_m"], r["fgw_y_m"]) == pos)
