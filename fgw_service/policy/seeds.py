@@ -136,14 +136,18 @@ def train_seeds(
     Seeds whose job failed are in the table's ``failed`` with the reason, never selected; when
     none finished, :class:`~fgw_service.jobs.JobsFailed` names each."""
     from fgw_service.jobs import JobsFailed
+    from fgw_service.policy.train import check_resumable
 
-    prepare(backend, [__name__, "fgw_service.policy.train"])  # torch loads meanwhile
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("seeds: give at least one seed")
     if len(set(seeds)) != len(seeds) or min(seeds) < 0:
         raise ValueError(f"seeds: expected distinct seeds >= 0, got {seeds}")
     out = Path(out_dir)
+    if resume:  # a seed trained from an edited recipe is not kept as if it were this one's
+        for s in seeds:
+            check_resumable(out / "seeds" / str(s), scenario)
+    prepare(backend, [__name__, "fgw_service.policy.train"])  # torch loads meanwhile
     if not resume:
         held = [p for p in [out, *(out / "seeds" / str(s) for s in seeds)]
                 if (p / "model.zip").exists()]

@@ -42,6 +42,7 @@ from fgw_service.config import GeneralConfig, Scenario
 __all__ = [
     "TrainResult",
     "check_policy_fits",
+    "check_resumable",
     "latest_checkpoint",
     "load_policy",
     "train",
@@ -202,10 +203,11 @@ def train(
         raise ValueError(
             f"--out {out}: already holds a trained model.zip; use --resume or a new DIR"
         )
+    config_text = yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False)
+    if resume:
+        check_resumable(out, scenario)
     ckpt_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(
-        out / "config.yaml", yaml.safe_dump(scenario.model_dump(mode="json"), sort_keys=False)
-    )
+    atomic_write_text(out / "config.yaml", config_text)
     cmd = list(command) if command is not None else sys.argv
     atomic_write_text(out / "command.txt", shlex.join(cmd) + "\n")
 
@@ -339,6 +341,37 @@ def validate(scenario: Scenario | GeneralConfig, model, settings) -> dict[str, A
         "mean_last20s_min_mbps": round(sum(values) / len(values), 4),
         "last20s_min_mbps": [round(v, 4) for v in values],
     }
+
+
+def check_resumable(out_dir: str | Path, config: Scenario | GeneralConfig) -> None:
+    """ValueError naming the first differing setting when ``--resume`` would continue a
+    training in ``out_dir`` made from another configuration than ``config`` (its
+    ``config.yaml``); nothing to check when there is none yet."""
+    path = Path(out_dir) / "config.yaml"
+    wanted = config.model_dump(mode="json")
+    try:
+        had = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"--resume: cannot read {path}: {exc}") from None
+
+    def first_difference(a: Any, b: Any, where: str) -> str | None:
+        if isinstance(a, dict) and isinstance(b, dict):
+            for key in list(a) + [k for k in b if k not in a]:
+                found = first_difference(a.get(key), b.get(key), f"{where}.{key}" if where
+                                         else str(key))
+                if found:
+                    return found
+            return None
+        return None if a == b else f"{where}: {a!r} there, {b!r} now"
+
+    diff = first_difference(had, wanted, "")
+    if diff is not None:
+        raise ValueError(
+            f"--resume: {path.parent} was trained from another configuration ({diff}); "
+            "resume with the configuration it was trained from, or train into a new --out"
+        )
 
 
 def validation_scenarios(config: GeneralConfig) -> list[Scenario]:

@@ -182,3 +182,10 @@ def test_resume_adds_seeds_and_keeps_the_ones_already_trained(tmp_path, capsys) 
     (out / "seeds" / "1" / "summary.json").write_text(json.dumps({**summary, "interrupted": True}))
     assert seeds_module._finished(out / "seeds" / "1", 300) is None
     assert "--resume" in (out / "command.txt").read_text()
+    # an edited recipe does not pass its seeds off as this one's: refused before any job
+    data = yaml.safe_load(open(cfg, encoding="utf-8"))
+    data["training"]["dqn"]["learning_rate"] = 0.002
+    with open(cfg, "w", encoding="utf-8") as f:
+        yaml.safe_dump(data, f)
+    assert main([*base, "--seeds", "0-1", "--resume"]) == 2
+    assert "another configuration" in capsys.readouterr().err

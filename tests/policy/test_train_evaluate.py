@@ -63,6 +63,10 @@ def test_training_refuses_to_overwrite_and_resumes(tmp_path) -> None:
         s, tmp_path, timesteps=600, seed=1, n_envs=1, resume=True, progress=False, command=["x"]
     )
     assert again["resumed_from"] == "step_300.zip" and again["timesteps"] == 600
+    edited = scenario("asymmetric", length_s=12)  # an edited recipe is not the one trained
+    with pytest.raises(ValueError, match=r"another configuration \(episode\.length_s: 10\.0"):
+        train(edited, tmp_path, timesteps=900, seed=1, n_envs=1, resume=True, progress=False,
+              command=["x"])
 
 
 def test_n_step_returns_reach_the_trained_model(tmp_path) -> None:
