@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from fgw_service.config import Scenario, load_scenario, parse_scenario
+from fgw_service.config import GeneralConfig, Scenario, load_scenario, parse_scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.rewards import balance_reward
 from fgw_service.topology import Topology, TopologyLink
@@ -53,6 +53,7 @@ __all__ = [
     "GeneralObservation",
     "GeneralPilot",
     "SnrPrior",
+    "check_general_config",
     "general_controller",
     "is_general_model",
     "model_mismatch",
@@ -230,6 +231,20 @@ class GeneralObservation:
         )
 
 
+def check_general_config(config: GeneralConfig) -> None:
+    """ValueError naming the key when a general configuration would train or select on the
+    held-out suite's seed (``check`` and ``train`` refuse it before any work)."""
+    from fgw_service.policy.scenarios import HELDOUT_SEED, training_seed_ok
+
+    g = config.general
+    for key, seed in (("scenario_seed", g.scenario_seed), ("validation_seed", g.validation_seed)):
+        if not training_seed_ok(seed):
+            raise ValueError(
+                f"general.{key}: {seed} is the held-out suite's seed ({HELDOUT_SEED}); nothing "
+                "may be trained or selected on it"
+            )
+
+
 def as_general(scenario: Scenario, length_s: float | None = None) -> Scenario:
     """The scenario as a general episode: the evaluation's objective as the reward (the
     throughput balance, weight 2, 0.1 per Mbit/s) and, by default, its steady-state length."""
@@ -399,15 +414,9 @@ def general_controller(scenario: Scenario, model):
     """An evaluation controller (``obs, info -> action``) flying the general ``model``'s greedy
     policy in ``scenario``: it ignores the scenario env's own observation and builds the general
     one from ``info``."""
+    from fgw_service.policy.episode import closed_loop_controller
+
     pilot = GeneralPilot(scenario, model)
-
-    def act(obs, info) -> int:
-        return pilot.decide(
-            float(info.get("time_s", 0.0)),
-            info["setpoint_m"],
-            info["positions_m"],
-            info.get("link_throughputs_mbps"),
-        )
-
+    act = closed_loop_controller(pilot)
     act.pilot = pilot
     return act
