@@ -171,8 +171,9 @@ class World:
         s = self.scenario
         rng = np.random.default_rng(seed)
         # The first reset makes the JSBSim models; later ones put the same vehicles back at
-        # their starts (Multirotor.reset: 0.7 ms against 2-3 ms for a new model), which flies
-        # bit for bit as a new vehicle with the same seed, whatever flew before
+        # their starts (Multirotor.reset, about a third of a new model's time: docs/flight.md,
+        # "Speed"), which flies bit for bit as a new vehicle with the same seed, whatever flew
+        # before
         # (tests/test_world.py pins it on every paper scenario, in wind and turbulence too).
         reuse = len(self.vehicles) == len(self.uavs)
         vehicles = []

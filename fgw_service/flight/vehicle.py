@@ -279,8 +279,8 @@ class Multirotor:
         seed: int | np.random.Generator | None = None,
         heading_deg: float | None = None,
     ) -> None:
-        """Put the vehicle back at a start, re-using the loaded JSBSim model (~0.3 ms, against
-        ~2-3 ms for a new vehicle; docs/flight.md, "Speed").
+        """Put the vehicle back at a start, re-using the loaded JSBSim model (about a third of
+        a new vehicle's time: ``benchmarks/flight.py``'s reset row, docs/flight.md, "Speed").
 
         Arguments left None keep their previous values; ``seed`` re-seeds the generator.
         """

@@ -236,15 +236,16 @@ def evaluate_suite(
     """Evaluate every scenario file; write ``suite.json``, ``suite.md`` and each scenario's
     ``metrics.json``; return the suite summary. ``policy_path``: a model for every scenario it
     fits, ``None`` for the shipped ones, ``False`` for none."""
-    # the pool's workers load the evaluation while this process checks the suite (and loads it)
-    prepare(backend, [__name__, "fgw_service.policy.evaluate",
-                      *(["fgw_service.policy.train"] if policy_path is not False else [])])
     if not files:
         raise ValueError("suite: no scenario files")
     if not seeds:
         raise ValueError("suite: no seeds")
     if list(seeds) != list(range(int(seeds[0]), int(seeds[0]) + len(seeds))):
         raise ValueError(f"suite: seeds must be consecutive (K .. K+N-1), got {list(seeds)}")
+    # the pool's workers load the evaluation while this process checks the suite (and loads
+    # it); after the checks that need nothing loaded, so a wrong call starts no forkserver
+    prepare(backend, [__name__, "fgw_service.policy.evaluate",
+                      *(["fgw_service.policy.train"] if policy_path is not False else [])])
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = [Path(f).stem for f in files]
