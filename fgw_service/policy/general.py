@@ -40,7 +40,7 @@ from fgw_service.config import GeneralConfig, Scenario, load_scenario, parse_sce
 from fgw_service.policy.actions import Action
 from fgw_service.policy.rewards import balance_reward
 from fgw_service.topology import Topology, TopologyLink
-from fgw_service.world import link_snr_db
+from fgw_service.world import link_params, link_snr_db
 
 __all__ = [
     "GLOBAL_NAMES",
@@ -125,15 +125,21 @@ class SnrPrior:
     def __init__(self, topology: Topology) -> None:
         self.topology = topology
         self.curves = [self.curve(topology, i) for i in range(len(topology.links))]
+        # each link's radio parameters, made once: the observation reads the SNR every step
+        self._params = [link_params(link.settings) for link in topology.links]
 
     def snr_db(self, link: int, distance_m):
         """The link's SNR (dB) at ``distance_m``."""
-        return link_snr_db(self.topology.links[link].settings, distance_m)
+        return self._params[link].snr_db(distance_m)
+
+    def level_at_snr(self, link: int, snr_db):
+        """The level (Mbit/s) a fresh link settles at with ``snr_db`` of SNR."""
+        snr, level = self.curves[link]
+        return np.interp(snr_db, snr, level)
 
     def level(self, link: int, distance_m):
         """The level (Mbit/s) a fresh link settles at ``distance_m``."""
-        snr, level = self.curves[link]
-        return np.interp(self.snr_db(link, distance_m), snr, level)
+        return self.level_at_snr(link, self.snr_db(link, distance_m))
 
 
 class GeneralObservation:
@@ -208,13 +214,14 @@ class GeneralObservation:
                 else:
                     flow = sum(flows.values()) if topo.relayed else flows[topo.fgw.name]
             flying = max(0.0, self.arrival_s.get(name, 0.0) - time_s) / FLYING_SCALE_S
+            snr = float(self.prior.snr_db(link, d))
             out[base:base + width] = (
                 1.0,
                 offset[0] / L,
                 offset[1] / L,
                 d / L,
-                float(self.prior.snr_db(link, d)) / SNR_SCALE_DB,
-                float(self.prior.level(link, d)) / THROUGHPUT_SCALE_MBPS,
+                snr / SNR_SCALE_DB,
+                float(self.prior.level_at_snr(link, snr)) / THROUGHPUT_SCALE_MBPS,
                 link_t / THROUGHPUT_SCALE_MBPS,
                 flow / THROUGHPUT_SCALE_MBPS,
                 flying,
