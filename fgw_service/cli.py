@@ -27,10 +27,10 @@ from fgw_service.cliargs import (
 )
 from fgw_service.config import (
     ConfigError,
+    GeneralConfig,
     Scenario,
-    is_general_config,
-    load_general_config,
     load_scenario,
+    load_training_config,
 )
 from fgw_service.jobs import JobsFailed
 
@@ -66,10 +66,10 @@ def describe_scenario(scenario: Scenario) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    if is_general_config(args.config):
+    config = load_training_config(args.config)
+    if isinstance(config, GeneralConfig):
         from fgw_service.policy.general import check_general_config
 
-        config = load_general_config(args.config)
         check_general_config(config)
         if args.format == "json":
             print(json.dumps(config.model_dump(mode="json"), indent=2))
@@ -81,7 +81,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
                   f"{config.training.timesteps} timesteps")
             print(f"{args.config}: valid")
         return 0
-    scenario = load_scenario(args.config)
+    scenario = config
     if args.format == "json":
         print(json.dumps(scenario.model_dump(mode="json"), indent=2))
     else:
@@ -111,7 +111,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.workers != 1 or args.ray:
         raise UsageError(f"{'--ray' if args.ray else '--workers'}: trains seeds in parallel; "
                          "give --seeds LIST")
-    scenario = _training_config(args.config)
+    scenario = load_training_config(args.config)
     if args.resume:
         latest = latest_checkpoint(args.out)
         if latest is None:
@@ -140,18 +140,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _training_config(path: str):
-    """What ``train`` trains on: a scenario, or a general policy's configuration (a YAML with
-    a top-level ``general`` block, such as configs/general.yaml)."""
-    return load_general_config(path) if is_general_config(path) else load_scenario(path)
-
-
 def _train_seeds(args: argparse.Namespace) -> int:
     from fgw_service.policy.seeds import train_seeds
 
     if args.seed is not None:
         raise UsageError("--seed: give either --seed N or --seeds LIST, not both")
-    scenario = _training_config(args.config)
+    scenario = load_training_config(args.config)
     command = [PROG, *args.argv] if args.command_line is None else args.command_line
     out = Path(args.out)
 

@@ -70,8 +70,8 @@ __all__ = [
     "GeneralSettings",
     "GeneralConfig",
     "Scenario",
-    "is_general_config",
     "load_general_config",
+    "load_training_config",
     "load_scenario",
     "parse_scenario",
 ]
@@ -635,6 +635,18 @@ def _summarize(
     return "; ".join(problems[:SHOWN_PROBLEMS]) + more
 
 
+def _validated(cls: type[_Strict], data: Any, source: str, expected: str, required=()) -> Any:
+    """``data`` (as read from YAML) validated into ``cls``; :class:`ConfigError` naming
+    ``source`` and the problems in one line (:func:`_summarize`)."""
+    if not isinstance(data, Mapping):
+        kind = "an empty file" if data is None else f"a {type(data).__name__}"
+        raise ConfigError(f"{source}: expected {expected}, got {kind}")
+    try:
+        return cls.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_summarize(exc.errors(), data, required)}") from None
+
+
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     """Validate a mapping (as read from YAML) into a :class:`Scenario`.
 
@@ -642,13 +654,8 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     Raises :class:`ConfigError` naming the problems found in one line (the first few, the rest
     counted).
     """
-    if not isinstance(data, Mapping):
-        kind = "an empty file" if data is None else f"a {type(data).__name__}"
-        raise ConfigError(f"{source}: expected a mapping of scenario keys, got {kind}")
-    try:
-        return Scenario.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(f"{source}: {_summarize(exc.errors(), data)}") from None
+    return _validated(Scenario, data, source, "a mapping of scenario keys",
+                      ("name", "nodes", "links"))
 
 
 def _read_yaml(path: Path) -> Any:
@@ -670,30 +677,39 @@ def _read_yaml(path: Path) -> Any:
         raise ConfigError(f"{path}: {where}invalid YAML: {problem}") from None
 
 
-def is_general_config(path: str | Path) -> bool:
-    """Whether a YAML file is a general policy's training configuration (it has a top-level
-    ``general`` block) rather than a scenario."""
-    data = _read_yaml(Path(path))
+def _is_general(data: Any) -> bool:
+    """A general policy's training configuration has a top-level ``general`` block."""
     return isinstance(data, Mapping) and "general" in data
+
+
+def _general_from(data: Any, path: Path) -> GeneralConfig:
+    return _validated(GeneralConfig, data, str(path), "a mapping with a general block")
 
 
 def load_general_config(path: str | Path) -> GeneralConfig:
     """Load and validate a general policy's training configuration (:class:`GeneralConfig`);
     :class:`ConfigError` names file, key and problem."""
-    data = _read_yaml(Path(path))
-    if not isinstance(data, Mapping):
-        kind = "an empty file" if data is None else f"a {type(data).__name__}"
-        raise ConfigError(f"{path}: expected a mapping with a general block, got {kind}")
-    try:
-        return GeneralConfig.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(f"{path}: {_summarize(exc.errors(), data, required=())}") from None
+    path = Path(path)
+    return _general_from(_read_yaml(path), path)
+
+
+def load_training_config(path: str | Path) -> Scenario | GeneralConfig:
+    """What ``train`` and ``check`` take, read once: a general policy's training configuration
+    (a YAML with a top-level ``general`` block, such as configs/general.yaml), or a scenario
+    (:func:`load_scenario`)."""
+    path = Path(path)
+    data = _read_yaml(path)
+    return _general_from(data, path) if _is_general(data) else _scenario_from(data, path)
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario YAML file; :class:`ConfigError` names file, key and problem."""
     path = Path(path)
-    data = _read_yaml(path)
+    return _scenario_from(_read_yaml(path), path)
+
+
+def _scenario_from(data: Any, path: Path) -> Scenario:
+    """The scenario a file at ``path`` holds as ``data``."""
     scenario = parse_scenario(data, source=str(path))
     # a relative key file is relative to the config file, for the daemon and the SITL alike
     key_file = scenario.service.signing_key_file

@@ -8,10 +8,10 @@ import pytest
 
 from fgw_service.config import (
     ConfigError,
+    GeneralConfig,
     Role,
-    is_general_config,
-    load_general_config,
     load_scenario,
+    load_training_config,
     parse_scenario,
 )
 from tests.conftest import CONFIGS
@@ -33,8 +33,9 @@ def test_every_shipped_config_loads() -> None:
     paths = sorted(CONFIGS.glob("*.yaml"))
     assert paths, "configs/ holds no scenario"
     for path in paths:
-        if is_general_config(path):  # a general policy's training configuration
-            assert load_general_config(path).training.timesteps > 0
+        config = load_training_config(path)
+        if isinstance(config, GeneralConfig):  # a general policy's training configuration
+            assert config.training.timesteps > 0
             continue
         scenario = load_scenario(path)
         assert scenario.fgw.role is Role.FGW

@@ -379,14 +379,11 @@ def validation_scenarios(config: GeneralConfig) -> list[Scenario]:
     with ``general.validation_seed``, the files ``fgw-service scenarios generate --count N --seed
     S --stratified --prefix validation`` writes (ValueError when S is the held-out suite's)."""
     from fgw_service.config import parse_scenario
-    from fgw_service.policy.scenarios import draw_suite, training_seed_ok
+    from fgw_service.policy.general import check_general_config
+    from fgw_service.policy.scenarios import draw_suite
 
+    check_general_config(config)
     g = config.general
-    if not training_seed_ok(g.validation_seed):
-        raise ValueError(
-            f"general.validation_seed {g.validation_seed} is the held-out suite's: never select "
-            "a model on it"
-        )
     drawn = draw_suite(g.validation_count, g.validation_seed, "validation", stratified=True)
     return [parse_scenario(data, source=data["name"]) for data in drawn]
 
