@@ -39,6 +39,7 @@ from gymnasium import spaces
 from fgw_service.config import GeneralConfig, Scenario, load_scenario, parse_scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.rewards import balance_reward
+from fgw_service.radio import defaults as radio_defaults
 from fgw_service.topology import Topology, TopologyLink
 from fgw_service.world import link_params, link_snr_db
 
@@ -65,7 +66,7 @@ MAX_FAPS = 3
 #: lengths are divided by this, the same in every venue
 LENGTH_SCALE_M = 1000.0
 #: throughputs are divided by this (the paper's offered load per flow)
-THROUGHPUT_SCALE_MBPS = 70.0
+THROUGHPUT_SCALE_MBPS = radio_defaults.OFFERED_LOAD_MBPS
 SNR_SCALE_DB = 40.0
 #: a flying FAP's time left to its arrival is divided by this
 FLYING_SCALE_S = 60.0
@@ -184,7 +185,7 @@ class GeneralObservation:
         fgw = np.asarray(positions_m[topo.fgw.name][:2], dtype=float)
         setpoint = np.asarray(setpoint_m[:2], dtype=float)
         out = np.zeros(SIZE, dtype=np.float64)
-        out[:8] = (
+        out[: len(GLOBAL_NAMES)] = (
             fgw[0] / L,
             fgw[1] / L,
             (s.venue.width_m - fgw[0]) / L,
