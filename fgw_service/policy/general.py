@@ -39,8 +39,9 @@ from gymnasium import spaces
 from fgw_service.config import GeneralConfig, Scenario, load_scenario, parse_scenario
 from fgw_service.policy.actions import Action
 from fgw_service.policy.rewards import balance_reward
+from fgw_service.radio import defaults as radio_defaults
 from fgw_service.topology import Topology, TopologyLink
-from fgw_service.world import link_snr_db
+from fgw_service.world import link_params, link_snr_db
 
 __all__ = [
     "GLOBAL_NAMES",
@@ -65,7 +66,7 @@ MAX_FAPS = 3
 #: lengths are divided by this, the same in every venue
 LENGTH_SCALE_M = 1000.0
 #: throughputs are divided by this (the paper's offered load per flow)
-THROUGHPUT_SCALE_MBPS = 70.0
+THROUGHPUT_SCALE_MBPS = radio_defaults.OFFERED_LOAD_MBPS
 SNR_SCALE_DB = 40.0
 #: a flying FAP's time left to its arrival is divided by this
 FLYING_SCALE_S = 60.0
@@ -125,15 +126,21 @@ class SnrPrior:
     def __init__(self, topology: Topology) -> None:
         self.topology = topology
         self.curves = [self.curve(topology, i) for i in range(len(topology.links))]
+        # each link's radio parameters, made once: the observation reads the SNR every step
+        self._params = [link_params(link.settings) for link in topology.links]
 
     def snr_db(self, link: int, distance_m):
         """The link's SNR (dB) at ``distance_m``."""
-        return link_snr_db(self.topology.links[link].settings, distance_m)
+        return self._params[link].snr_db(distance_m)
+
+    def level_at_snr(self, link: int, snr_db):
+        """The level (Mbit/s) a fresh link settles at with ``snr_db`` of SNR."""
+        snr, level = self.curves[link]
+        return np.interp(snr_db, snr, level)
 
     def level(self, link: int, distance_m):
         """The level (Mbit/s) a fresh link settles at ``distance_m``."""
-        snr, level = self.curves[link]
-        return np.interp(self.snr_db(link, distance_m), snr, level)
+        return self.level_at_snr(link, self.snr_db(link, distance_m))
 
 
 class GeneralObservation:
@@ -178,7 +185,7 @@ class GeneralObservation:
         fgw = np.asarray(positions_m[topo.fgw.name][:2], dtype=float)
         setpoint = np.asarray(setpoint_m[:2], dtype=float)
         out = np.zeros(SIZE, dtype=np.float64)
-        out[:8] = (
+        out[: len(GLOBAL_NAMES)] = (
             fgw[0] / L,
             fgw[1] / L,
             (s.venue.width_m - fgw[0]) / L,
@@ -208,13 +215,14 @@ class GeneralObservation:
                 else:
                     flow = sum(flows.values()) if topo.relayed else flows[topo.fgw.name]
             flying = max(0.0, self.arrival_s.get(name, 0.0) - time_s) / FLYING_SCALE_S
+            snr = float(self.prior.snr_db(link, d))
             out[base:base + width] = (
                 1.0,
                 offset[0] / L,
                 offset[1] / L,
                 d / L,
-                float(self.prior.snr_db(link, d)) / SNR_SCALE_DB,
-                float(self.prior.level(link, d)) / THROUGHPUT_SCALE_MBPS,
+                snr / SNR_SCALE_DB,
+                float(self.prior.level_at_snr(link, snr)) / THROUGHPUT_SCALE_MBPS,
                 link_t / THROUGHPUT_SCALE_MBPS,
                 flow / THROUGHPUT_SCALE_MBPS,
                 flying,
